@@ -1,0 +1,44 @@
+# maglev-ode — the two commands of the quick start, plus conveniences.
+#   make demo    install what is missing (Debian, as root), build, run the default scene
+#   make test    install what is missing, build, run the tests (ctest)
+BUILD   ?= build
+JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
+CMAKE_FLAGS ?=
+DEMO_SCENE ?= scenes/demo.yaml
+
+.PHONY: all setup build demo test sanitize paper bench clean docs
+
+all: build
+
+setup:
+	@sh tools/setup.sh
+
+$(BUILD)/CMakeCache.txt:
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo $(CMAKE_FLAGS)
+
+build: setup $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	$(BUILD)/engine/maglev run $(DEMO_SCENE) -o out/demo
+	@echo "demo outputs: out/demo/ (timeseries.csv, summary.json, scene.yaml, spectrum.csv, spectrum.png)"
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+
+sanitize: setup
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DMG_SANITIZE=ON -DMG_WERROR=ON
+	cmake --build build-asan -j $(JOBS)
+	cd build-asan && ctest --output-on-failure -j $(JOBS) -L quick
+
+paper: build
+	sh tools/make-paper.sh $(BUILD)
+
+bench: build
+	$(BUILD)/engine/maglev bench
+
+docs: build
+	$(BUILD)/engine/maglev scene-doc > docs/scenes.md
+
+clean:
+	rm -rf $(BUILD) build-asan

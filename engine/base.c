@@ -1,0 +1,103 @@
+/* Diagnostics, the log hook, the assert handler and ODE's handlers. */
+#include "maglev/base.h"
+
+#include <ode/ode.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef dDOUBLE
+#error "maglev needs ODE built with dDOUBLE"
+#endif
+_Static_assert(sizeof(dReal) == sizeof(double), "maglev needs a double-precision ODE");
+
+const char *mg_diag_format(const mg_diag *d, char *buf, size_t size) {
+  if (d->file[0] && d->line > 0)
+    snprintf(buf, size, "%s:%d:%d: error: %s", d->file, d->line, d->col, d->message);
+  else if (d->file[0])
+    snprintf(buf, size, "%s: error: %s", d->file, d->message);
+  else
+    snprintf(buf, size, "error: %s", d->message);
+  return buf;
+}
+
+mg_status mg_diag_set(mg_diag *d, mg_status status, const char *file, int line, int col,
+                      const char *fmt, ...) {
+  if (!d) return status;
+  snprintf(d->file, sizeof d->file, "%s", file ? file : "");
+  d->line = line;
+  d->col = col;
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(d->message, sizeof d->message, fmt, ap);
+  va_end(ap);
+  return status;
+}
+
+/* ---- log hook ---- */
+static void default_log(mg_log_level level, const char *message, void *user) {
+  (void)user;
+  if (level >= MG_LOG_WARN)
+    fprintf(stderr, "maglev: %s: %s\n", level == MG_LOG_WARN ? "warning" : "error", message);
+}
+static mg_log_fn g_log = default_log; /* process-wide hook: configuration, not simulation state */
+static void *g_log_user;
+
+void mg_set_log_hook(mg_log_fn fn, void *user) {
+  g_log = fn ? fn : default_log;
+  g_log_user = user;
+}
+
+void mg_log(mg_log_level level, const char *fmt, ...) {
+  char buf[2048];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  g_log(level, buf, g_log_user);
+}
+
+/* ---- assert handler ---- */
+static void default_assert(const char *expr, const char *file, int line, const char *msg) {
+  fprintf(stderr, "maglev: internal error at %s:%d: %s (%s)\n", file, line, msg ? msg : "", expr);
+  abort();
+}
+static mg_assert_fn g_assert = default_assert;
+void mg_set_assert_handler(mg_assert_fn fn) { g_assert = fn ? fn : default_assert; }
+void mg_assert_fail(const char *expr, const char *file, int line, const char *msg) {
+  g_assert(expr, file, line, msg);
+}
+
+const char *mg_version(void) { return MG_VERSION; }
+
+/* ---- ODE handlers: ODE's defaults exit() or abort(); ours log and count ---- */
+static int g_ode_errors;
+static char g_ode_last[512];
+static void ode_handler(int errnum, const char *msg, va_list ap) {
+  vsnprintf(g_ode_last, sizeof g_ode_last, msg, ap);
+  g_ode_errors++;
+  mg_log(MG_LOG_ERROR, "ODE %d: %s", errnum, g_ode_last);
+}
+static void ode_message(int errnum, const char *msg, va_list ap) {
+  char buf[512];
+  vsnprintf(buf, sizeof buf, msg, ap);
+  mg_log(MG_LOG_DEBUG, "ODE message %d: %s", errnum, buf);
+}
+
+void mg_ode_init(void) {
+  static int done;
+  if (done) return;
+  done = 1;
+  dSetErrorHandler(ode_handler);
+  dSetDebugHandler(ode_handler);
+  dSetMessageHandler(ode_message);
+  dInitODE2(0);
+}
+
+int mg_ode_take_errors(char *last, size_t size) {
+  int n = g_ode_errors;
+  if (last && size) snprintf(last, size, "%s", g_ode_last);
+  g_ode_errors = 0;
+  return n;
+}

@@ -1,0 +1,1 @@
+# examples/: small programs that use maglev's pieces as ODE plugins, without scene files.

@@ -1,0 +1,65 @@
+/* Basic types shared by every part of maglev: status codes, diagnostics, the log hook. */
+#ifndef MAGLEV_BASE_H
+#define MAGLEV_BASE_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Status returned by every fallible library call. */
+typedef enum mg_status {
+  MG_OK = 0,
+  MG_ERR_INPUT = 1,   /* bad input: scene file, option, recording; the diagnostic says where */
+  MG_ERR_IO = 2,      /* a file could not be read or written */
+  MG_ERR_NUMERIC = 3, /* the run went numerically wrong (non-finite value, divergence, contact) */
+  MG_ERR_NOMEM = 4,   /* out of memory */
+  MG_ERR_INTERNAL = 5 /* an invariant broke: a bug in maglev */
+} mg_status;
+
+/* A caller-owned diagnostic, filled by calls that can fail on bad input. `file` may be empty when
+ * the error is not tied to a file; `line`/`col` are 1-based, 0 when unknown. */
+typedef struct mg_diag {
+  char file[512];
+  int line;
+  int col;
+  char message[1024];
+} mg_diag;
+
+/* Formats `diag` as "file:line:col: error: message" (or "error: message") into buf. */
+const char *mg_diag_format(const mg_diag *diag, char *buf, size_t size);
+
+/* Sets a diagnostic (printf-style message). `diag` may be NULL. Returns `status` for chaining. */
+mg_status mg_diag_set(mg_diag *diag, mg_status status, const char *file, int line, int col,
+                      const char *fmt, ...) __attribute__((format(printf, 6, 7)));
+
+/* The one log hook. Library code never prints by itself; it calls mg_log, which goes to the
+ * installed hook (default: nothing below MG_LOG_WARN, stderr otherwise). */
+typedef enum mg_log_level { MG_LOG_DEBUG, MG_LOG_INFO, MG_LOG_WARN, MG_LOG_ERROR } mg_log_level;
+typedef void (*mg_log_fn)(mg_log_level level, const char *message, void *user);
+void mg_set_log_hook(mg_log_fn fn, void *user);
+void mg_log(mg_log_level level, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Programmer misuse / broken invariants go through a replaceable handler (default: log and
+ * abort). MG_ASSERT is active in every build type. */
+typedef void (*mg_assert_fn)(const char *expr, const char *file, int line, const char *msg);
+void mg_set_assert_handler(mg_assert_fn fn);
+void mg_assert_fail(const char *expr, const char *file, int line, const char *msg);
+#define MG_ASSERT(cond, msg) \
+  ((cond) ? (void)0 : mg_assert_fail(#cond, __FILE__, __LINE__, (msg)))
+
+/* Library version string, e.g. "0.1.0". */
+const char *mg_version(void);
+
+/* Installs maglev's ODE error, debug and message handlers (ODE's defaults exit or abort) and
+ * initialises ODE once. Safe to call many times. ODE errors then become mg_log(MG_LOG_ERROR)
+ * and set a flag the world checks after each step. */
+void mg_ode_init(void);
+/* Returns and clears the count of ODE errors/debug messages seen since the last call. */
+int mg_ode_take_errors(char *last_message, size_t size);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

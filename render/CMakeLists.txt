@@ -1,0 +1,1 @@
+# render/: the optional OSMesa renderer (PNG frames, videos through ffmpeg).

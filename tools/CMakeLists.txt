@@ -1,0 +1,1 @@
+# tools/: developer programs (none built yet).
