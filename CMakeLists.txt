@@ -36,21 +36,21 @@ if(MG_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# The library: every directory adds its sources to it (see */CMakeLists.txt).
-add_library(maglev STATIC)
-target_include_directories(maglev PUBLIC ${CMAKE_SOURCE_DIR}/include
-                                  PRIVATE ${CMAKE_SOURCE_DIR}/engine ${CMAKE_SOURCE_DIR}/bodies
-                                          ${CMAKE_SOURCE_DIR}/electromag ${CMAKE_BINARY_DIR}/generated)
-target_compile_definitions(maglev PUBLIC dDOUBLE MG_VERSION="${PROJECT_VERSION}")
-target_link_libraries(maglev PUBLIC PkgConfig::ODE PkgConfig::YAML PkgConfig::FFTW
-                                    PkgConfig::LAPACKE PkgConfig::HDF5 m)
-if(OpenMP_C_FOUND)
-  target_link_libraries(maglev PUBLIC OpenMP::OpenMP_C)
-endif()
+# Area libraries (each directory's CMakeLists.txt defines one), combined into `maglev`:
+#   mg_base (engine/base.c), mg_electromag, mg_bodies, mg_signal, mg_engine, mg_render.
+# Common settings for every area library: public headers, double-precision ODE, version.
+function(mg_area_library name)
+  add_library(${name} STATIC ${ARGN})
+  target_include_directories(${name} PUBLIC ${CMAKE_SOURCE_DIR}/include
+                                     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PUBLIC dDOUBLE MG_VERSION="${PROJECT_VERSION}")
+  target_link_libraries(${name} PUBLIC PkgConfig::ODE m)
+endfunction()
 
-add_subdirectory(engine)
-add_subdirectory(bodies)
+add_library(maglev INTERFACE)
 add_subdirectory(electromag)
+add_subdirectory(bodies)
+add_subdirectory(engine)
 if(MG_BUILD_RENDER)
   add_subdirectory(render)
 endif()

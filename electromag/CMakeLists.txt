@@ -1,4 +1,5 @@
 # electromag/: guideway geometry and coil layout, mutual inductances, circuits, EM forces.
-target_sources(maglev PRIVATE
+mg_area_library(mg_electromag
   guideway.c
 )
+target_link_libraries(mg_electromag PUBLIC mg_base)

@@ -2,6 +2,7 @@
 #include "maglev/guideway.h"
 
 #include <math.h>
+#include <stddef.h>
 
 mg_guideway_def mg_guideway_def_default(void) {
   mg_guideway_def d = {0};
@@ -40,7 +41,7 @@ void mg_guideway_frame(const mg_guideway *gw, double s, double r[3], double t[3]
   const double th = (s - d->lead_in) / R, c = cos(th), sn = sin(th);
   const double cp = cos(d->cant), sp = sin(d->cant);
   /* nh: horizontal unit vector towards the centre; for a left curve it equals +n. */
-  const double nhx = -sgn * sn, nhy = sgn * c;
+  const double nhx = -sn, nhy = sgn * c;
   set3(r, d->lead_in + R * sn, sgn * R * (1.0 - c), 0.0);
   set3(t, c, sgn * sn, 0.0);
   /* n points left: +nh for a left curve, -nh for a right one. The cant tilts u towards the

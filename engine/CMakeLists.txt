@@ -1,19 +1,26 @@
 # engine/: scene loading, model, world and stepping, outputs, and the `maglev` command-line tool.
-target_sources(maglev PRIVATE
-  base.c
-  yamltree.c
-  scene.c
-  schema.c
-  model.c
-  world.c
-  run.c
-  csv.c
+mg_area_library(mg_base base.c)
+
+# Signal processing and ride comfort (spectra, weighting, plots): no ODE state involved.
+mg_area_library(mg_signal
+  signal_placeholder.c
 )
+target_link_libraries(mg_signal PUBLIC mg_base PkgConfig::FFTW)
+
+mg_area_library(mg_engine
+  engine_placeholder.c
+)
+target_link_libraries(mg_engine PUBLIC mg_base mg_electromag mg_bodies mg_signal PkgConfig::YAML
+                                       PkgConfig::HDF5)
+if(OpenMP_C_FOUND)
+  target_link_libraries(mg_engine PUBLIC OpenMP::OpenMP_C)
+endif()
+target_link_libraries(maglev INTERFACE mg_engine mg_signal mg_bodies mg_electromag mg_base)
 
 # The command-line tool uses the library through its public headers only.
 add_executable(maglev_cli
   main.c
-  cmd_run.c
+  cli.c
 )
 set_target_properties(maglev_cli PROPERTIES OUTPUT_NAME maglev)
 target_link_libraries(maglev_cli PRIVATE maglev)

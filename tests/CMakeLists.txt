@@ -1,9 +1,13 @@
-# Tests: one ctest entry per case (mg_test(PROGRAM SOURCES ... CASES ... [LABELS ...])).
+# Tests: one ctest entry per case (mg_test(PROGRAM SOURCES ... CASES ... [LABELS ...] [LIBS ...])).
+# LIBS defaults to the whole library; an area's tests may link only its area library.
 # Label "quick" marks cases that the sanitizer build runs; "slow" the long physics runs.
 function(mg_test prog)
-  cmake_parse_arguments(T "" "" "SOURCES;CASES;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;CASES;LABELS;LIBS" ${ARGN})
   add_executable(${prog} ${T_SOURCES})
-  target_link_libraries(${prog} PRIVATE maglev)
+  if(NOT T_LIBS)
+    set(T_LIBS maglev)
+  endif()
+  target_link_libraries(${prog} PRIVATE ${T_LIBS})
   target_include_directories(${prog} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   foreach(c ${T_CASES})
     add_test(NAME ${prog}.${c} COMMAND ${prog} ${c} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

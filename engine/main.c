@@ -1,0 +1,43 @@
+/* The `maglev` command-line tool: dispatches to one function per subcommand (engine/cmd_*.c). */
+#include <stdio.h>
+#include <string.h>
+
+#include "maglev/maglev.h"
+#include "cli.h"
+
+/* The command table: name, function, one-line summary. Keep in step with `maglev --help`. */
+static const mg_cli_command commands[] = {
+    /* Each area adds its line here. */
+    {"help", NULL, "show this help"},
+};
+
+static void usage(FILE *f) {
+  fprintf(f,
+          "maglev %s - vehicle dynamics and ride comfort of EDS maglev trains (ODE)\n\n"
+          "usage: maglev COMMAND [ARGS...]\n"
+          "       maglev COMMAND --help     help on one command\n"
+          "       maglev --version\n\ncommands:\n",
+          mg_version());
+  for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+    fprintf(f, "  %-14s %s\n", commands[i].name, commands[i].summary);
+  fprintf(f, "\nexit codes: 0 ok, 1 the run failed (numerical trouble, I/O), 2 bad input\n");
+}
+
+int main(int argc, char **argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return 2;
+  }
+  if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+    usage(stdout);
+    return 0;
+  }
+  if (!strcmp(argv[1], "--version")) {
+    printf("maglev %s\n", mg_version());
+    return 0;
+  }
+  for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+    if (commands[i].fn && !strcmp(argv[1], commands[i].name)) return commands[i].fn(argc - 1, argv + 1);
+  fprintf(stderr, "maglev: unknown command '%s' (see maglev --help)\n", argv[1]);
+  return 2;
+}
