@@ -3,7 +3,7 @@ mg_area_library(mg_base base.c)
 
 # Signal processing and ride comfort (spectra, weighting, plots): no ODE state involved.
 mg_area_library(mg_signal
-  signal_placeholder.c
+  spectrum.c comfort.c json.c runio.c plot.c
 )
 target_link_libraries(mg_signal PUBLIC mg_base PkgConfig::FFTW)
 
@@ -21,6 +21,7 @@ target_link_libraries(maglev INTERFACE mg_engine mg_signal mg_bodies mg_electrom
 add_executable(maglev_cli
   main.c
   cli.c
+  cmd_spectrum.c cmd_compare.c
 )
 set_target_properties(maglev_cli PROPERTIES OUTPUT_NAME maglev)
 target_link_libraries(maglev_cli PRIVATE maglev)

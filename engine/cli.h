@@ -12,6 +12,8 @@ typedef struct mg_cli_command {
 } mg_cli_command;
 
 /* One declaration per command, implemented in engine/cmd_<name>.c. */
+int mg_cmd_spectrum(int argc, char **argv);
+int mg_cmd_compare(int argc, char **argv);
 
 /* Option parsing helpers: return 1 when argv[*i] is `name` and take its value (moving *i);
  * print "maglev CMD: NAME needs a value" and set *bad when the value is missing. */

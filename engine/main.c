@@ -8,6 +8,8 @@
 /* The command table: name, function, one-line summary. Keep in step with `maglev --help`. */
 static const mg_cli_command commands[] = {
     /* Each area adds its line here. */
+    {"spectrum", mg_cmd_spectrum, "spectra, peaks and ride comfort of a run directory"},
+    {"compare", mg_cmd_compare, "overlay the spectra of several runs in one PNG"},
     {"help", NULL, "show this help"},
 };
 

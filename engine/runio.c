@@ -1,0 +1,545 @@
+/* Reading a run directory (CSV tables, summary.json) and analysing it: spectra, peaks, comfort;
+ * writing spectrum.csv and the analysis as JSON. */
+#include "maglev/json.h"
+#include "maglev/signal.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- whole-file reading ---- */
+
+/* Reads a file into a NUL-terminated buffer (caller frees). Returns NULL with diag on failure. */
+static char *read_file(const char *path, mg_status *status, mg_diag *diag) {
+  *status = MG_ERR_IO;
+  FILE *f = fopen(path, "rb");
+  if (!f) {
+    mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));
+    return NULL;
+  }
+  size_t cap = 1 << 16, n = 0;
+  char *buf = malloc(cap);
+  while (buf) {
+    if (n + 1 >= cap) {
+      char *nb = realloc(buf, cap * 2);
+      if (!nb) {
+        free(buf);
+        buf = NULL;
+        break;
+      }
+      buf = nb;
+      cap *= 2;
+    }
+    size_t got = fread(buf + n, 1, cap - 1 - n, f);
+    n += got;
+    if (got == 0) break;
+  }
+  int err = ferror(f);
+  fclose(f);
+  if (!buf) {
+    *status = mg_diag_set(diag, MG_ERR_NOMEM, path, 0, 0, "out of memory reading the file");
+    return NULL;
+  }
+  if (err) {
+    free(buf);
+    mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "read error");
+    return NULL;
+  }
+  buf[n] = '\0';
+  *status = MG_OK;
+  return buf;
+}
+
+static void join_path(char *out, size_t size, const char *dir, const char *name) {
+  size_t n = strlen(dir);
+  snprintf(out, size, "%s%s%s", dir, (n && dir[n - 1] == '/') ? "" : "/", name);
+}
+
+/* ---- CSV ---- */
+
+void mg_csv_free(mg_csv *csv) {
+  if (!csv) return;
+  if (csv->names)
+    for (int c = 0; c < csv->ncol; c++) free(csv->names[c]);
+  free(csv->names);
+  free(csv->data);
+  free(csv->line);
+  memset(csv, 0, sizeof *csv);
+}
+
+const double *mg_csv_column(const mg_csv *csv, const char *name) {
+  for (int c = 0; c < csv->ncol; c++)
+    if (!strcmp(csv->names[c], name)) return csv->data + (size_t)c * csv->nrow;
+  return NULL;
+}
+
+/* Trims spaces and tabs at both ends of s[0..n), returns the new start and sets *n. */
+static const char *trim(const char *s, size_t *n) {
+  while (*n && (*s == ' ' || *s == '\t')) s++, (*n)--;
+  while (*n && (s[*n - 1] == ' ' || s[*n - 1] == '\t')) (*n)--;
+  return s;
+}
+
+mg_status mg_csv_read(const char *path, mg_csv *out, mg_diag *diag) {
+  memset(out, 0, sizeof *out);
+  snprintf(out->path, sizeof out->path, "%s", path);
+  mg_status st;
+  char *text = read_file(path, &st, diag);
+  if (!text) return st;
+  double *rows = NULL; /* row-major while reading */
+  size_t cap_rows = 0;
+  int lineno = 0;
+  char *p = text;
+  while (*p) {
+    /* One line: [p, eol), CR stripped. */
+    char *eol = strchr(p, '\n');
+    char *next = eol ? eol + 1 : p + strlen(p);
+    size_t len = (size_t)((eol ? eol : next) - p);
+    if (len && p[len - 1] == '\r') len--;
+    lineno++;
+    size_t tl = len;
+    const char *tp = trim(p, &tl);
+    if (tl == 0 || tp[0] == '#') {
+      p = next;
+      continue;
+    }
+    /* Split into fields. */
+    int nf = 1;
+    for (size_t i = 0; i < len; i++) nf += p[i] == ',';
+    if (!out->names) {
+      /* The header: column names, unique and non-empty. */
+      out->header_line = lineno;
+      out->names = calloc((size_t)nf, sizeof *out->names);
+      if (!out->names) { st = mg_diag_set(diag, MG_ERR_NOMEM, path, lineno, 0, "out of memory"); goto done; }
+      out->ncol = nf;
+      const char *f = p;
+      for (int c = 0; c < nf; c++) {
+        const char *e = memchr(f, ',', (size_t)(p + len - f));
+        if (!e) e = p + len;
+        size_t n = (size_t)(e - f);
+        const char *name = trim(f, &n);
+        if (n >= 2 && name[0] == '"' && name[n - 1] == '"') name++, n -= 2;
+        if (n == 0) {
+          st = mg_diag_set(diag, MG_ERR_INPUT, path, lineno, (int)(f - p) + 1,
+                           "column %d of the header has no name", c + 1);
+          goto done;
+        }
+        out->names[c] = malloc(n + 1);
+        if (!out->names[c]) { st = mg_diag_set(diag, MG_ERR_NOMEM, path, lineno, 0, "out of memory"); goto done; }
+        memcpy(out->names[c], name, n);
+        out->names[c][n] = '\0';
+        for (int k = 0; k < c; k++)
+          if (!strcmp(out->names[k], out->names[c])) {
+            st = mg_diag_set(diag, MG_ERR_INPUT, path, lineno, (int)(f - p) + 1,
+                             "duplicate column name '%s'", out->names[c]);
+            goto done;
+          }
+        f = e + 1;
+      }
+      p = next;
+      continue;
+    }
+    /* A data row: exactly ncol numbers. */
+    if (nf != out->ncol) {
+      st = mg_diag_set(diag, MG_ERR_INPUT, path, lineno, 1,
+                       "expected %d fields (as in the header), got %d", out->ncol, nf);
+      goto done;
+    }
+    if (out->nrow == cap_rows) {
+      size_t nc = cap_rows ? 2 * cap_rows : 1024;
+      double *nr = realloc(rows, nc * (size_t)out->ncol * sizeof *rows);
+      int *nl = realloc(out->line, nc * sizeof *out->line);
+      if (nr) rows = nr;
+      if (nl) out->line = nl;
+      if (!nr || !nl) { st = mg_diag_set(diag, MG_ERR_NOMEM, path, lineno, 0, "out of memory"); goto done; }
+      cap_rows = nc;
+    }
+    const char *f = p;
+    for (int c = 0; c < out->ncol; c++) {
+      const char *e = memchr(f, ',', (size_t)(p + len - f));
+      if (!e) e = p + len;
+      size_t n = (size_t)(e - f);
+      const char *v = trim(f, &n);
+      char tmp[64];
+      char *end = NULL;
+      double x = 0;
+      if (n > 0 && n < sizeof tmp) {
+        memcpy(tmp, v, n);
+        tmp[n] = '\0';
+        x = strtod(tmp, &end);
+      }
+      if (n == 0 || n >= sizeof tmp || end == tmp || *end) {
+        st = mg_diag_set(diag, MG_ERR_INPUT, path, lineno, (int)(f - p) + 1,
+                         "column '%s': '%.*s' is not a number", out->names[c], (int)(n < 40 ? n : 40), v);
+        goto done;
+      }
+      rows[out->nrow * (size_t)out->ncol + (size_t)c] = x;
+      f = e + 1;
+    }
+    out->line[out->nrow++] = lineno;
+    p = next;
+  }
+  if (!out->names) {
+    st = mg_diag_set(diag, MG_ERR_INPUT, path, lineno, 0, "empty file: no header line");
+    goto done;
+  }
+  /* Transpose to column-major. */
+  out->data = malloc((out->nrow ? out->nrow : 1) * (size_t)out->ncol * sizeof *out->data);
+  if (!out->data) { st = mg_diag_set(diag, MG_ERR_NOMEM, path, 0, 0, "out of memory"); goto done; }
+  for (size_t r = 0; r < out->nrow; r++)
+    for (int c = 0; c < out->ncol; c++)
+      out->data[(size_t)c * out->nrow + r] = rows[r * (size_t)out->ncol + (size_t)c];
+done:
+  free(rows);
+  free(text);
+  if (st != MG_OK) {
+    char keep[512];
+    snprintf(keep, sizeof keep, "%s", out->path);
+    mg_csv_free(out);
+    snprintf(out->path, sizeof out->path, "%s", keep);
+  }
+  return st;
+}
+
+/* ---- analysis ---- */
+
+mg_analysis_def mg_analysis_def_default(void) {
+  mg_analysis_def d;
+  d.welch = mg_welch_def_default();
+  d.n_peaks = 10;
+  d.peak_fmin = 0.5;
+  d.t_start = 0.0;
+  return d;
+}
+
+void mg_spectrum_free(mg_spectrum *s) {
+  if (!s) return;
+  for (int a = 0; a < 2; a++) {
+    free(s->psd[a]);
+    free(s->amp[a]);
+  }
+  memset(s, 0, sizeof *s);
+}
+
+mg_status mg_analyze_series(const mg_analysis_def *def, double fs, const double *acc_v,
+                            const double *acc_l, const double *disp_v, const double *disp_l,
+                            size_t n, mg_analysis *out, mg_spectrum *spec, mg_diag *diag) {
+  memset(out, 0, sizeof *out);
+  if (spec) memset(spec, 0, sizeof *spec);
+  if (def->n_peaks < 0 || def->n_peaks > MG_ANALYSIS_MAX_PEAKS)
+    return mg_diag_set(diag, MG_ERR_INPUT, NULL, 0, 0, "n_peaks must be in 0..%d, got %d",
+                       MG_ANALYSIS_MAX_PEAKS, def->n_peaks);
+  mg_welch *w = mg_welch_create(&def->welch, n, fs, diag);
+  if (!w) return MG_ERR_INPUT; /* diag says why */
+  size_t nb = mg_welch_nbins(w);
+  out->fs = fs;
+  out->nsamples = n;
+  out->t1 = (double)(n - 1) / fs;
+  out->segment = mg_welch_segment(w);
+  out->nsegments = mg_welch_nsegments(w, n);
+  out->df = mg_welch_df(w);
+  out->welch = def->welch;
+  out->welch.segment = out->segment;
+  double *buf = malloc(2 * nb * sizeof *buf);
+  mg_status st = MG_OK;
+  if (!buf) {
+    st = mg_diag_set(diag, MG_ERR_NOMEM, NULL, 0, 0, "out of memory");
+    goto done;
+  }
+  if (spec) {
+    spec->nbins = nb;
+    spec->df = out->df;
+    for (int a = 0; a < 2; a++) {
+      spec->psd[a] = malloc(nb * sizeof(double));
+      spec->amp[a] = malloc(nb * sizeof(double));
+      if (!spec->psd[a] || !spec->amp[a]) {
+        st = mg_diag_set(diag, MG_ERR_NOMEM, NULL, 0, 0, "out of memory");
+        goto done;
+      }
+    }
+  }
+  for (int a = 0; a < 2; a++) {
+    const double *x = a == MG_AXIS_VERTICAL ? acc_v : acc_l;
+    const double *d = a == MG_AXIS_VERTICAL ? disp_v : disp_l;
+    mg_axis_analysis *r = &out->axis[a];
+    double *psd = spec ? spec->psd[a] : buf, *amp = spec ? spec->amp[a] : buf + nb;
+    st = mg_welch_compute(w, x, n, psd, amp, diag);
+    if (st != MG_OK) goto done;
+    /* Time-domain statistics: mean and r.m.s. about it (two passes for accuracy). */
+    double m = 0, v = 0;
+    for (size_t i = 0; i < n; i++) m += x[i];
+    m /= (double)n;
+    for (size_t i = 0; i < n; i++) v += (x[i] - m) * (x[i] - m);
+    r->mean = m;
+    r->rms = sqrt(v / (double)n);
+    /* Displacement amplitude: largest deviation from the window's mean. */
+    if (d) {
+      double dm = 0, dmax = 0;
+      for (size_t i = 0; i < n; i++) dm += d[i];
+      dm /= (double)n;
+      for (size_t i = 0; i < n; i++) {
+        if (!isfinite(d[i])) {
+          st = mg_diag_set(diag, MG_ERR_INPUT, NULL, 0, 0, "displacement sample %zu is not finite", i);
+          goto done;
+        }
+        if (fabs(d[i] - dm) > dmax) dmax = fabs(d[i] - dm);
+      }
+      r->disp_amplitude = dmax;
+    }
+    mg_axis ax = (mg_axis)a;
+    r->weighted_rms = mg_iso2631_rms(ax, psd, nb, out->df);
+    r->sperling = mg_sperling_spectral(ax, psd, nb, out->df);
+    r->comfort_db = mg_comfort_level_db(r->weighted_rms);
+    r->npeaks = mg_spectrum_peaks(psd, amp, nb, out->df, def->peak_fmin, r->peaks, def->n_peaks);
+  }
+done:
+  free(buf);
+  mg_welch_destroy(w);
+  if (st != MG_OK && spec) mg_spectrum_free(spec);
+  return st;
+}
+
+static mg_status need_column(const mg_csv *csv, const char *name, const double **col, mg_diag *diag) {
+  *col = mg_csv_column(csv, name);
+  if (*col) return MG_OK;
+  char list[400] = "";
+  for (int c = 0; c < csv->ncol && strlen(list) < sizeof list - 40; c++) {
+    strcat(list, c ? ", " : "");
+    strncat(list, csv->names[c], 32);
+  }
+  return mg_diag_set(diag, MG_ERR_INPUT, csv->path, csv->header_line, 1,
+                     "missing column '%s' (columns: %s)", name, list);
+}
+
+mg_status mg_run_analyze(const char *run_dir, const mg_analysis_def *def, mg_analysis *out,
+                         mg_diag *diag) {
+  char path[1024];
+  join_path(path, sizeof path, run_dir, "timeseries.csv");
+  mg_csv csv;
+  mg_status st = mg_csv_read(path, &csv, diag);
+  if (st != MG_OK) return st;
+  const double *t, *av, *al, *dv, *dl;
+  if ((st = need_column(&csv, "t", &t, diag)) || (st = need_column(&csv, "acc_vertical", &av, diag)) ||
+      (st = need_column(&csv, "acc_lateral", &al, diag)) ||
+      (st = need_column(&csv, "disp_vertical", &dv, diag)) ||
+      (st = need_column(&csv, "disp_lateral", &dl, diag))) {
+    mg_csv_free(&csv);
+    return st;
+  }
+  /* The analysed window: t >= t_start. */
+  size_t i0 = 0;
+  while (i0 < csv.nrow && t[i0] < def->t_start) i0++;
+  size_t n = csv.nrow - i0;
+  if (n < MG_WELCH_MIN_SEGMENT) {
+    st = mg_diag_set(diag, MG_ERR_INPUT, path, 0, 0,
+                     "%zu samples at t >= %g s: need at least %d for a spectrum", n, def->t_start,
+                     MG_WELCH_MIN_SEGMENT);
+    goto done;
+  }
+  /* Uniform sampling: every step within 0.1 % of the mean step (printed times are rounded). */
+  double dt = (t[csv.nrow - 1] - t[i0]) / (double)(n - 1);
+  if (!(dt > 0) || !isfinite(dt)) {
+    st = mg_diag_set(diag, MG_ERR_INPUT, path, csv.line[i0], 1, "column 't' does not increase");
+    goto done;
+  }
+  for (size_t i = i0; i < csv.nrow; i++) {
+    if (i > i0 && !(fabs(t[i] - t[i - 1] - dt) <= 1e-3 * dt)) {
+      st = mg_diag_set(diag, MG_ERR_INPUT, path, csv.line[i], 1,
+                       "non-uniform sampling: t step %.9g s, mean step %.9g s", t[i] - t[i - 1], dt);
+      goto done;
+    }
+    const double *cols[4] = {av + i, al + i, dv + i, dl + i};
+    static const char *const names[4] = {"acc_vertical", "acc_lateral", "disp_vertical", "disp_lateral"};
+    for (int c = 0; c < 4; c++)
+      if (!isfinite(*cols[c])) {
+        st = mg_diag_set(diag, MG_ERR_INPUT, path, csv.line[i], 0, "column '%s' is not finite (%g)",
+                         names[c], *cols[c]);
+        goto done;
+      }
+  }
+  mg_spectrum spec;
+  st = mg_analyze_series(def, 1.0 / dt, av + i0, al + i0, dv + i0, dl + i0, n, out, &spec, diag);
+  if (st != MG_OK) goto done;
+  out->t0 = t[i0];
+  out->t1 = t[csv.nrow - 1];
+  /* spectrum.csv */
+  join_path(path, sizeof path, run_dir, "spectrum.csv");
+  FILE *f = fopen(path, "w");
+  if (!f) {
+    st = mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot write: %s", strerror(errno));
+  } else {
+    fprintf(f, "frequency_hz,vertical_psd,lateral_psd,vertical_amplitude,lateral_amplitude\n");
+    for (size_t k = 0; k < spec.nbins; k++)
+      fprintf(f, "%.10g,%.10g,%.10g,%.10g,%.10g\n", (double)k * spec.df, spec.psd[0][k],
+              spec.psd[1][k], spec.amp[0][k], spec.amp[1][k]);
+    if (fclose(f) != 0) st = mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "write error");
+  }
+  mg_spectrum_free(&spec);
+done:
+  mg_csv_free(&csv);
+  return st;
+}
+
+/* ---- JSON output ---- */
+
+static void write_peaks(mg_json *j, const mg_axis_analysis *r) {
+  mg_json_array_begin(j);
+  for (int i = 0; i < r->npeaks; i++) {
+    mg_json_object_begin(j);
+    mg_json_key(j, "frequency_hz");
+    mg_json_number(j, r->peaks[i].frequency);
+    mg_json_key(j, "psd");
+    mg_json_number(j, r->peaks[i].psd);
+    mg_json_key(j, "amplitude_m_s2");
+    mg_json_number(j, r->peaks[i].amplitude);
+    mg_json_key(j, "prominence");
+    mg_json_number(j, r->peaks[i].prominence);
+    mg_json_object_end(j);
+  }
+  mg_json_array_end(j);
+}
+
+int mg_analysis_write_json(FILE *f, const mg_analysis *a, int indent) {
+  mg_json j;
+  mg_json_init(&j, f, 2, indent / 2);
+  const mg_axis_analysis *v = &a->axis[MG_AXIS_VERTICAL], *l = &a->axis[MG_AXIS_LATERAL];
+  mg_json_key(&j, "spectral");
+  mg_json_object_begin(&j);
+  mg_json_key(&j, "method");
+  mg_json_string(&j, "welch");
+  mg_json_key(&j, "window");
+  mg_json_string(&j, mg_window_name(a->welch.window));
+  mg_json_key(&j, "detrend");
+  mg_json_string(&j, mg_detrend_name(a->welch.detrend));
+  mg_json_key(&j, "segment");
+  mg_json_int(&j, (long long)a->segment);
+  mg_json_key(&j, "overlap");
+  mg_json_number(&j, a->welch.overlap);
+  mg_json_key(&j, "segments");
+  mg_json_int(&j, (long long)a->nsegments);
+  mg_json_key(&j, "sample_rate_hz");
+  mg_json_number(&j, a->fs);
+  mg_json_key(&j, "resolution_hz");
+  mg_json_number(&j, a->df);
+  mg_json_key(&j, "t_start_s");
+  mg_json_number(&j, a->t0);
+  mg_json_key(&j, "t_end_s");
+  mg_json_number(&j, a->t1);
+  mg_json_key(&j, "samples");
+  mg_json_int(&j, (long long)a->nsamples);
+  mg_json_key(&j, "mean_vertical_m_s2");
+  mg_json_number(&j, v->mean);
+  mg_json_key(&j, "mean_lateral_m_s2");
+  mg_json_number(&j, l->mean);
+  mg_json_key(&j, "rms_vertical_m_s2");
+  mg_json_number(&j, v->rms);
+  mg_json_key(&j, "rms_lateral_m_s2");
+  mg_json_number(&j, l->rms);
+  mg_json_key(&j, "displacement_amplitude_vertical_m");
+  mg_json_number(&j, v->disp_amplitude);
+  mg_json_key(&j, "displacement_amplitude_lateral_m");
+  mg_json_number(&j, l->disp_amplitude);
+  mg_json_key(&j, "peaks_vertical");
+  write_peaks(&j, v);
+  mg_json_key(&j, "peaks_lateral");
+  write_peaks(&j, l);
+  mg_json_object_end(&j);
+  mg_json_key(&j, "comfort");
+  mg_json_object_begin(&j);
+  mg_json_key(&j, "iso2631_wk_rms_vertical_m_s2");
+  mg_json_number(&j, v->weighted_rms);
+  mg_json_key(&j, "iso2631_wd_rms_lateral_m_s2");
+  mg_json_number(&j, l->weighted_rms);
+  mg_json_key(&j, "sperling_wz_vertical");
+  mg_json_number(&j, v->sperling);
+  mg_json_key(&j, "sperling_wz_lateral");
+  mg_json_number(&j, l->sperling);
+  mg_json_key(&j, "comfort_level_vertical_db");
+  mg_json_number(&j, v->comfort_db);
+  mg_json_key(&j, "comfort_level_lateral_db");
+  mg_json_number(&j, l->comfort_db);
+  mg_json_object_end(&j);
+  return j.nonfinite;
+}
+
+#define MAX_MEMBERS 256
+
+mg_status mg_summary_merge_analysis(const char *summary_path, const mg_analysis *a, mg_diag *diag) {
+  mg_status st;
+  char *text = read_file(summary_path, &st, diag);
+  if (!text) return st;
+  mg_json_member *m = malloc(MAX_MEMBERS * sizeof *m);
+  if (!m) {
+    free(text);
+    return mg_diag_set(diag, MG_ERR_NOMEM, summary_path, 0, 0, "out of memory");
+  }
+  int count = 0;
+  size_t close = 0;
+  st = mg_json_scan_object(text, m, MAX_MEMBERS, &count, &close, diag);
+  if (st != MG_OK) {
+    if (diag) snprintf(diag->file, sizeof diag->file, "%s", summary_path);
+    goto done;
+  }
+  if (count > MAX_MEMBERS) {
+    st = mg_diag_set(diag, MG_ERR_INPUT, summary_path, 0, 0, "more than %d top-level members",
+                     MAX_MEMBERS);
+    goto done;
+  }
+  /* Write the kept members, then ours, to PATH.tmp, and rename it over the original. */
+  char tmp[1100];
+  snprintf(tmp, sizeof tmp, "%s.tmp", summary_path);
+  FILE *f = fopen(tmp, "w");
+  if (!f) {
+    st = mg_diag_set(diag, MG_ERR_IO, tmp, 0, 0, "cannot write: %s", strerror(errno));
+    goto done;
+  }
+  fputs("{\n", f);
+  for (int i = 0; i < count; i++) {
+    if (!strcmp(m[i].name, "spectral") || !strcmp(m[i].name, "comfort")) continue;
+    fprintf(f, "  %.*s,\n", (int)(m[i].value_end - m[i].member_begin), text + m[i].member_begin);
+  }
+  mg_analysis_write_json(f, a, 2);
+  fputs("\n}\n", f);
+  if (fclose(f) != 0) {
+    remove(tmp);
+    st = mg_diag_set(diag, MG_ERR_IO, tmp, 0, 0, "write error");
+    goto done;
+  }
+  if (rename(tmp, summary_path) != 0) {
+    remove(tmp);
+    st = mg_diag_set(diag, MG_ERR_IO, summary_path, 0, 0, "cannot replace: %s", strerror(errno));
+  }
+done:
+  free(m);
+  free(text);
+  return st;
+}
+
+mg_status mg_json_file_get_string(const char *path, const char *key, char *out, size_t size,
+                                  mg_diag *diag) {
+  mg_status st;
+  char *text = read_file(path, &st, diag);
+  if (!text) return st;
+  mg_json_member *m = malloc(MAX_MEMBERS * sizeof *m);
+  if (!m) {
+    free(text);
+    return mg_diag_set(diag, MG_ERR_NOMEM, path, 0, 0, "out of memory");
+  }
+  int count = 0;
+  st = mg_json_scan_object(text, m, MAX_MEMBERS, &count, NULL, diag);
+  if (st != MG_OK) {
+    if (diag) snprintf(diag->file, sizeof diag->file, "%s", path);
+  } else {
+    st = mg_diag_set(diag, MG_ERR_INPUT, path, 0, 0, "no string member \"%s\"", key);
+    for (int i = 0; i < count && i < MAX_MEMBERS; i++)
+      if (!strcmp(m[i].name, key)) {
+        if (mg_json_decode_string(text, m[i].value_begin, m[i].value_end, out, size) == 0) st = MG_OK;
+        else st = mg_diag_set(diag, MG_ERR_INPUT, path, 0, 0, "member \"%s\" is not a string (or too long)", key);
+        break;
+      }
+  }
+  free(m);
+  free(text);
+  return st;
+}
