@@ -1,0 +1,286 @@
+/* Run-directory analysis and the `maglev spectrum`/`maglev compare` commands on synthetic runs
+ * whose timeseries.csv holds known sines; bad input (missing dir/column, malformed lines). */
+#define _POSIX_C_SOURCE 200809L
+#include <sys/stat.h>
+#include <sys/wait.h>
+
+#include "maglev/json.h"
+#include "maglev/signal.h"
+#include "mgtest.h"
+
+#define TWO_PI 6.28318530717958647692
+
+static const char *build_dir(void) { return getenv("MG_BUILD_DIR") ? getenv("MG_BUILD_DIR") : "."; }
+
+/* Makes BUILD/test_signal_runs/NAME (fresh) and returns its path in a static buffer slot. */
+static const char *make_dir(const char *name) {
+  static char bufs[4][700];
+  static int slot;
+  char *p = bufs[slot++ % 4];
+  char cmd[1600];
+  snprintf(p, 700, "%s/test_signal_runs/%s", build_dir(), name);
+  snprintf(cmd, sizeof cmd, "rm -rf '%s' && mkdir -p '%s'", p, p);
+  CHECK(system(cmd) == 0, "%s", cmd);
+  return p;
+}
+
+static void write_file(const char *dir, const char *name, const char *text) {
+  char path[800];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "w");
+  CHECK(f != NULL, "write %s", path);
+  if (!f) return;
+  fputs(text, f);
+  fclose(f);
+}
+
+/* The synthetic run: fs = 200 Hz, 60 s; vertical 0.3 sin(1.2 Hz) + 0.05 sin(10.5 Hz), lateral
+ * 0.1 sin(2.5 Hz); displacements with a steady offset (a curve) plus sines of known amplitude. */
+#define FS 200.0
+#define NS 12000
+static const double AV1 = 0.3, FV1 = 1.2, AV2 = 0.05, FV2 = 10.5, AL = 0.1, FL = 2.5;
+static const double DV = 0.004, DL = 0.0015;
+static void write_run(const char *dir, const char *name, double scale) {
+  char path[800];
+  snprintf(path, sizeof path, "%s/timeseries.csv", dir);
+  FILE *f = fopen(path, "w");
+  fprintf(f, "t,acc_vertical,acc_lateral,disp_vertical,disp_lateral,gap_min\n");
+  for (int i = 0; i < NS; i++) {
+    double t = i / FS;
+    fprintf(f, "%.9g,%.12g,%.12g,%.12g,%.12g,%.6g\n", t,
+            scale * (AV1 * sin(TWO_PI * FV1 * t) + AV2 * sin(TWO_PI * FV2 * t)),
+            scale * AL * sin(TWO_PI * FL * t), -0.04 + DV * cos(TWO_PI * FV1 * t),
+            0.02 + DL * cos(TWO_PI * FL * t), 0.1);
+  }
+  fclose(f);
+  char sum[400];
+  snprintf(sum, sizeof sum,
+           "{\n  \"scene\": \"scenes/%s.yaml\",\n  \"name\": \"%s\",\n  \"dt\": 0.0005,\n"
+           "  \"duration\": 60,\n  \"nested\": {\"a\": [1, 2]}\n}\n",
+           name, name);
+  write_file(dir, "summary.json", sum);
+}
+
+static void analyze_synthetic_run(void) {
+  const char *dir = make_dir("synthetic");
+  write_run(dir, "straight-coil-rigid", 1.0);
+  mg_analysis_def def = mg_analysis_def_default();
+  mg_analysis a;
+  mg_diag d;
+  CHECK(mg_run_analyze(dir, &def, &a, &d) == MG_OK, "%s", d.message);
+  CHECK_ABS(a.fs, FS, 1e-6, "sample rate");
+  CHECK(a.nsegments >= 8, "segments %zu", a.nsegments);
+  /* r.m.s. about the mean: sqrt(sum a_i^2 / 2); whole periods in 60 s, so exact to rounding. */
+  const mg_axis_analysis *v = &a.axis[MG_AXIS_VERTICAL], *l = &a.axis[MG_AXIS_LATERAL];
+  CHECK_REL(v->rms, sqrt((AV1 * AV1 + AV2 * AV2) / 2), 1e-6, "vertical rms");
+  CHECK_REL(l->rms, AL / sqrt(2.0), 1e-6, "lateral rms");
+  /* Displacement amplitude: the steady offset does not count. */
+  CHECK_REL(v->disp_amplitude, DV, 1e-6, "vertical displacement amplitude");
+  CHECK_REL(l->disp_amplitude, DL, 1e-6, "lateral displacement amplitude");
+  /* Peaks: the two vertical lines (top by prominence), the lateral one. */
+  CHECK(v->npeaks >= 2 && l->npeaks >= 1, "peaks %d %d", v->npeaks, l->npeaks);
+  if (v->npeaks >= 2) {
+    CHECK_ABS(v->peaks[0].frequency, FV1, 0.05 * a.df, "vertical peak 1");
+    CHECK_ABS(v->peaks[1].frequency, FV2, 0.05 * a.df, "vertical peak 2");
+    CHECK_REL(v->peaks[0].amplitude, AV1, 0.02, "vertical peak 1 amplitude");
+    CHECK_REL(v->peaks[1].amplitude, AV2, 0.02, "vertical peak 2 amplitude");
+  }
+  if (l->npeaks >= 1) CHECK_ABS(l->peaks[0].frequency, FL, 0.05 * a.df, "lateral peak");
+  /* Comfort: weighted r.m.s. of the two lines (|W| at each), within 1 % (3-bin spread). */
+  double wk = sqrt(pow(mg_iso2631_weight(MG_AXIS_VERTICAL, FV1) * AV1, 2) / 2 +
+                   pow(mg_iso2631_weight(MG_AXIS_VERTICAL, FV2) * AV2, 2) / 2);
+  CHECK_REL(v->weighted_rms, wk, 0.01, "Wk rms");
+  CHECK_REL(l->weighted_rms, mg_iso2631_weight(MG_AXIS_LATERAL, FL) * AL / sqrt(2.0), 0.01, "Wd rms");
+  CHECK_ABS(v->comfort_db, 20 * log10(wk / 1e-5), 0.1, "L_T vertical");
+  /* Sperling of a single lateral line against the spectral formula with B at the line. */
+  double bl = mg_sperling_weight(MG_AXIS_LATERAL, FL);
+  CHECK_REL(l->sperling, pow(bl * bl * AL * AL * 1e4, 0.15), 0.005, "lateral Sperling");
+
+  /* spectrum.csv: exact header, rows = bins, the 1.2 Hz bin is the maximum of vertical_psd. */
+  char path[800];
+  snprintf(path, sizeof path, "%s/spectrum.csv", dir);
+  FILE *f = fopen(path, "r");
+  char header[200] = "";
+  CHECK(f && fgets(header, sizeof header, f), "read %s", path);
+  if (f) fclose(f);
+  CHECK(!strcmp(header, "frequency_hz,vertical_psd,lateral_psd,vertical_amplitude,lateral_amplitude\n"),
+        "header [%s]", header);
+  mg_csv c;
+  CHECK(mg_csv_read(path, &c, &d) == MG_OK, "%s", d.message);
+  CHECK(c.nrow == a.segment / 2 + 1, "rows %zu", c.nrow);
+  const double *fr = mg_csv_column(&c, "frequency_hz"), *pv = mg_csv_column(&c, "vertical_psd");
+  size_t kmax = 0;
+  for (size_t k = 0; k < c.nrow; k++)
+    if (pv[k] > pv[kmax]) kmax = k;
+  CHECK_ABS(fr[kmax], FV1, a.df, "PSD maximum at 1.2 Hz");
+  mg_csv_free(&c);
+
+  /* Merge into summary.json twice: members kept, one "spectral"/"comfort" each. */
+  snprintf(path, sizeof path, "%s/summary.json", dir);
+  CHECK(mg_summary_merge_analysis(path, &a, &d) == MG_OK, "%s", d.message);
+  CHECK(mg_summary_merge_analysis(path, &a, &d) == MG_OK, "%s", d.message);
+  char name[100];
+  CHECK(mg_json_file_get_string(path, "name", name, sizeof name, &d) == MG_OK && !strcmp(name, "straight-coil-rigid"),
+        "name kept: %s", d.message);
+  f = fopen(path, "r");
+  static char text[20000];
+  size_t n = f ? fread(text, 1, sizeof text - 1, f) : 0;
+  text[n] = '\0';
+  if (f) fclose(f);
+  mg_json_member m[32];
+  int count = 0;
+  CHECK(mg_json_scan_object(text, m, 32, &count, NULL, &d) == MG_OK, "summary parses: %d:%d %s", d.line, d.col, d.message);
+  int ns = 0, nc = 0;
+  for (int i = 0; i < count && i < 32; i++) ns += !strcmp(m[i].name, "spectral"), nc += !strcmp(m[i].name, "comfort");
+  CHECK(count == 7 && ns == 1 && nc == 1, "members %d, spectral %d, comfort %d", count, ns, nc);
+  CHECK_STR_CONTAINS(text, "\"displacement_amplitude_vertical_m\"");
+  CHECK_STR_CONTAINS(text, "\"nested\": {\"a\": [1, 2]}");
+}
+
+static void bad_input_messages(void) {
+  mg_analysis_def def = mg_analysis_def_default();
+  mg_analysis a;
+  mg_diag d;
+  char msg[2048];
+  /* Missing directory. */
+  CHECK(mg_run_analyze("/nonexistent/run", &def, &a, &d) == MG_ERR_IO, "missing dir");
+  CHECK_STR_CONTAINS(mg_diag_format(&d, msg, sizeof msg), "/nonexistent/run/timeseries.csv");
+  /* Missing column. */
+  const char *dir = make_dir("missing_column");
+  write_file(dir, "timeseries.csv", "t,acc_vertical,disp_vertical,disp_lateral\n0,0,0,0\n");
+  CHECK(mg_run_analyze(dir, &def, &a, &d) == MG_ERR_INPUT, "missing column");
+  mg_diag_format(&d, msg, sizeof msg);
+  CHECK_STR_CONTAINS(msg, "timeseries.csv:1:1: error: missing column 'acc_lateral'");
+  /* Malformed line: says file, line and column. */
+  dir = make_dir("malformed");
+  write_file(dir, "timeseries.csv",
+             "t,acc_vertical,acc_lateral,disp_vertical,disp_lateral\n0,0,0,0,0\n# comment\n0.1,0,x1,0,0\n");
+  CHECK(mg_run_analyze(dir, &def, &a, &d) == MG_ERR_INPUT, "malformed");
+  mg_diag_format(&d, msg, sizeof msg);
+  CHECK_STR_CONTAINS(msg, "timeseries.csv:4:7: error: column 'acc_lateral': 'x1' is not a number");
+  /* Wrong field count. */
+  write_file(dir, "timeseries.csv", "t,acc_vertical,acc_lateral,disp_vertical,disp_lateral\n0,0,0,0\n");
+  CHECK(mg_run_analyze(dir, &def, &a, &d) == MG_ERR_INPUT, "field count");
+  CHECK_STR_CONTAINS(mg_diag_format(&d, msg, sizeof msg), ":2:1: error: expected 5 fields");
+  /* Too short, non-uniform t, NaN. */
+  write_file(dir, "timeseries.csv", "t,acc_vertical,acc_lateral,disp_vertical,disp_lateral\n0,0,0,0,0\n");
+  CHECK(mg_run_analyze(dir, &def, &a, &d) == MG_ERR_INPUT, "too short");
+  CHECK_STR_CONTAINS(d.message, "need at least");
+  FILE *f;
+  char path[800];
+  snprintf(path, sizeof path, "%s/timeseries.csv", dir);
+  f = fopen(path, "w");
+  fprintf(f, "t,acc_vertical,acc_lateral,disp_vertical,disp_lateral\n");
+  for (int i = 0; i < 100; i++) fprintf(f, "%g,%s,0,0,0\n", i * 0.01 + (i >= 50 ? 0.005 : 0), i == 70 ? "nan" : "0");
+  fclose(f);
+  CHECK(mg_run_analyze(dir, &def, &a, &d) == MG_ERR_INPUT, "non-uniform");
+  CHECK_STR_CONTAINS(mg_diag_format(&d, msg, sizeof msg), ":52:1: error: non-uniform sampling");
+  /* Broken summary.json is reported with its position. */
+  write_file(dir, "summary.json", "{\"name\": \"x\",\n \"dt\": }\n");
+  snprintf(path, sizeof path, "%s/summary.json", dir);
+  memset(&a, 0, sizeof a);
+  CHECK(mg_summary_merge_analysis(path, &a, &d) == MG_ERR_INPUT, "broken summary");
+  CHECK_STR_CONTAINS(mg_diag_format(&d, msg, sizeof msg), "summary.json:2:8: error: malformed JSON");
+}
+
+static int is_png(const char *path) {
+  FILE *f = fopen(path, "rb");
+  unsigned char b[8] = {0};
+  size_t n = f ? fread(b, 1, 8, f) : 0;
+  if (f) fclose(f);
+  return n == 8 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G';
+}
+
+static void plot_png_and_missing_gnuplot(void) {
+  const char *dir = make_dir("plot");
+  char out[800];
+  snprintf(out, sizeof out, "%s/xy.png", dir);
+  double x[50], y1[50], y2[50];
+  for (int i = 0; i < 50; i++) x[i] = i, y1[i] = i * i, y2[i] = 100 * sqrt((double)i);
+  mg_plot_series s[2] = {{"i^2 'quoted' label_with_underscore", x, y1, 50}, {"100 sqrt(i)", x, y2, 50}};
+  mg_plot_panel p = mg_plot_panel_default();
+  p.title = "test";
+  p.xlabel = "x";
+  p.ylabel = "y";
+  p.logx = p.logy = 1; /* x = 0 must be skipped, not break the plot */
+  p.series = s;
+  p.nseries = 2;
+  mg_plot_def def = mg_plot_def_default();
+  def.output = out;
+  mg_diag d;
+  CHECK(mg_plot_xy(&def, &p, &d) == MG_OK, "%s", d.message);
+  CHECK(is_png(out), "%s is a PNG", out);
+  char gp[820];
+  snprintf(gp, sizeof gp, "%s.gp", out);
+  struct stat st;
+  CHECK(stat(gp, &st) != 0, "script removed after success");
+  /* gnuplot missing: a clear error, no crash. */
+  def.gnuplot = "/nonexistent/gnuplot";
+  CHECK(mg_plot_xy(&def, &p, &d) == MG_ERR_IO, "missing gnuplot");
+  CHECK_STR_CONTAINS(d.message, "gnuplot not found");
+  /* gnuplot failing (bad output directory) reports its exit status. */
+  def.gnuplot = NULL;
+  def.output = "/nonexistent/dir/x.png";
+  CHECK(mg_plot_xy(&def, &p, &d) == MG_ERR_IO, "bad output");
+}
+
+/* Runs the CLI: returns its exit code; output captured in out. */
+static int run_cli(const char *args, char *out, size_t size) {
+  char cmd[3000];
+  snprintf(cmd, sizeof cmd, "%s/engine/maglev %s 2>&1", build_dir(), args);
+  FILE *p = popen(cmd, "r");
+  size_t n = p ? fread(out, 1, size - 1, p) : 0;
+  out[n] = '\0';
+  int s = p ? pclose(p) : -1;
+  return WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+}
+
+static void cli_spectrum_and_compare(void) {
+  const char *rigid = make_dir("cli_rigid"), *elastic = make_dir("cli_elastic");
+  write_run(rigid, "straight-coil-rigid", 1.0);
+  write_run(elastic, "straight-coil-elastic", 2.0);
+  static char out[20000];
+  char args[2000];
+  snprintf(args, sizeof args, "spectrum %s --window hamming --segment 2000 --overlap 0.25 --detrend mean", rigid);
+  CHECK(run_cli(args, out, sizeof out) == 0, "spectrum: %s", out);
+  CHECK_STR_CONTAINS(out, "segments of 2000");
+  char path[800];
+  snprintf(path, sizeof path, "%s/spectrum.png", rigid);
+  CHECK(is_png(path), "spectrum.png written");
+  snprintf(path, sizeof path, "%s/summary.json", rigid);
+  FILE *f = fopen(path, "r");
+  static char text[20000];
+  size_t n = f ? fread(text, 1, sizeof text - 1, f) : 0;
+  text[n] = '\0';
+  if (f) fclose(f);
+  CHECK_STR_CONTAINS(text, "\"window\": \"hamming\"");
+  CHECK_STR_CONTAINS(text, "\"segment\": 2000");
+  CHECK_STR_CONTAINS(text, "\"iso2631_wk_rms_vertical_m_s2\"");
+  /* compare: the elastic run has no spectrum.csv yet and is analysed on the way. */
+  char png[800];
+  snprintf(png, sizeof png, "%s/test_signal_runs/compare.png", build_dir());
+  remove(png);
+  snprintf(args, sizeof args, "compare %s %s -o %s --quantity both", rigid, elastic, png);
+  CHECK(run_cli(args, out, sizeof out) == 0, "compare: %s", out);
+  CHECK(is_png(png), "compare.png written");
+  /* Bad input: exit code 2 and a message. */
+  CHECK(run_cli("spectrum /nonexistent/run", out, sizeof out) == 2, "missing dir -> 2");
+  CHECK_STR_CONTAINS(out, "RUN_DIR '/nonexistent/run' is not a directory");
+  snprintf(args, sizeof args, "spectrum %s/test_signal_runs", build_dir());
+  CHECK(run_cli(args, out, sizeof out) == 1, "dir without timeseries.csv -> 1 (I/O)");
+  CHECK_STR_CONTAINS(out, "test_signal_runs/timeseries.csv: error: cannot open");
+  CHECK(run_cli("spectrum --window triangle x", out, sizeof out) == 2, "bad window");
+  CHECK_STR_CONTAINS(out, "'triangle' is not hann, hamming or rect");
+  snprintf(args, sizeof args, "spectrum %s --overlap 1.5", rigid);
+  CHECK(run_cli(args, out, sizeof out) == 2, "bad overlap");
+  snprintf(args, sizeof args, "compare %s", rigid);
+  CHECK(run_cli(args, out, sizeof out) == 2, "compare without -o");
+  CHECK_STR_CONTAINS(out, "missing -o FILE.png");
+  CHECK(run_cli("spectrum --help", out, sizeof out) == 0, "help");
+  CHECK_STR_CONTAINS(out, "--detrend linear|mean|none");
+  CHECK(run_cli("compare --help", out, sizeof out) == 0, "help");
+  CHECK_STR_CONTAINS(out, "--quantity vertical|lateral|both");
+}
+
+MGT_MAIN(MGT_CASE(analyze_synthetic_run), MGT_CASE(bad_input_messages),
+         MGT_CASE(plot_png_and_missing_gnuplot), MGT_CASE(cli_spectrum_and_compare))
