@@ -1,0 +1,68 @@
+/* Private pieces of the EM solver shared by its source files: constants, circuits, layout, RNG. */
+#ifndef MG_EM_INTERNAL_H
+#define MG_EM_INTERNAL_H
+
+#include <stdint.h>
+
+#include "maglev/em.h"
+
+#define MG_MU0_4PI 1.0e-7 /* mu0 / 4 pi [H/m] */
+#define MG_PI 3.14159265358979323846
+#define MG_EM_MAX_MESH MG_EM_MAX_BRANCH
+
+/* ---- circuits (em_circuit.c) ---- */
+
+/* A ground unit's circuit: meshes derived from the incidence description, mesh matrices and the
+ * exact step propagator for a flux varying linearly over a step. */
+typedef struct mg_em_circuit {
+  int nbranch, nmesh;
+  int kind[MG_EM_MAX_BRANCH];           /* mg_em_branch_kind */
+  int sign[MG_EM_MAX_BRANCH];           /* loop orientation relative to the branch */
+  double C[MG_EM_MAX_MESH][MG_EM_MAX_BRANCH]; /* mesh-branch incidence (+1, -1, 0) */
+  double L[MG_EM_MAX_MESH * MG_EM_MAX_MESH];  /* mesh inductance matrix [H] */
+  double R[MG_EM_MAX_MESH * MG_EM_MAX_MESH];  /* mesh resistance matrix [ohm] */
+  double Rb[MG_EM_MAX_BRANCH];          /* branch resistances [ohm] */
+  /* loop -> branch: for each of the 4 loops (left upper, left lower, right upper, right lower)
+   * the branch index carrying it (-1 if absent) */
+  int loop_branch[4];
+  double dt;                            /* step the propagator was built for [s] (0: none) */
+  double A[MG_EM_MAX_MESH * MG_EM_MAX_MESH]; /* i(t+dt) = A i(t) + B (phi(t+dt) - phi(t)) */
+  double B[MG_EM_MAX_MESH * MG_EM_MAX_MESH];
+} mg_em_circuit;
+
+/* Builds the circuit from def's branches; returns MG_OK or MG_ERR_INPUT with a diagnostic. */
+mg_status mg_em_circuit_build(mg_em_circuit *c, const mg_em_def *def, mg_diag *diag);
+/* (Re)builds the propagator for step dt (exact exponential, first-order hold on the flux). */
+void mg_em_circuit_set_dt(mg_em_circuit *c, double dt);
+/* One step of the mesh currents i[nmesh] given the mesh flux change dphi[nmesh]. */
+void mg_em_circuit_advance(const mg_em_circuit *c, double *i, const double *dphi);
+
+/* Small dense helpers (n x n row-major, n <= MG_EM_MAX_MESH). */
+int mg_em_mat_inverse(int n, const double *a, double *inv);   /* 0 ok, -1 singular */
+void mg_em_mat_expm(int n, const double *a, double *e);       /* e = exp(a) */
+
+/* ---- random numbers (em_layout.c) ---- */
+uint64_t mg_em_splitmix64(uint64_t *state);
+/* Uniform in [-1, 1) from a hash of (seed, a, b, c, d): the same key gives the same number. */
+double mg_em_hash_uniform(uint64_t seed, int64_t a, int64_t b, int64_t c, int64_t d);
+
+/* ---- explicit offsets table (em_layout.c) ---- */
+typedef struct mg_em_offset {
+  int side;
+  long panel;
+  int coil;
+  double dy, dz;
+} mg_em_offset;
+mg_status mg_em_offsets_load(const char *path, mg_em_offset **out, int *n, mg_diag *diag);
+const mg_em_offset *mg_em_offsets_find(const mg_em_offset *tab, int n, int side, long panel,
+                                       int coil);
+
+/* ---- layout helpers (em_layout.c) ---- */
+/* Along-chord position of coil j of a row of n coils at pitch p on a chord of length len [m]. */
+static inline double mg_em_row_x(double len, int n, double p, int j) {
+  return 0.5 * len + (j - 0.5 * (n - 1)) * p;
+}
+/* Panel (rigid) offset of panel k of a wall (lateral, vertical) [m]. */
+void mg_em_panel_offset(uint64_t seed, const mg_em_def *def, int side, long panel, double *dy,
+                        double *dz);
+#endif

@@ -1,0 +1,78 @@
+/* Closed-form mutual inductance (and its gradient) of thin rectangular filaments in parallel planes. */
+#include "maglev/em.h"
+
+#include <math.h>
+
+#include "em_internal.h"
+
+/* F(s,d) = sqrt(s^2+d^2) - s asinh(s/d) and its partial derivatives. asinh is evaluated as
+ * log((|s| + r)/d) with the sign of s, which avoids the cancellation of log(s + r) for s < 0. */
+static inline void fterm(double s, double d, double *F, double *Fs, double *Fd) {
+  const double r = sqrt(s * s + d * d);
+  const double as = copysign(log((fabs(s) + r) / d), s);
+  *F = r - s * as;
+  *Fs = -as;
+  *Fd = r / d;
+}
+
+/* G = F(b1-a1) - F(b1-a0) - F(b0-a1) + F(b0-a0) for the segments [a0,a1] and [b0,b1] at distance
+ * d, with dG/d(shift of b) in *gs and dG/dd in *gd. */
+static inline double gpair(double a0, double a1, double b0, double b1, double d, double *gs,
+                           double *gd) {
+  double F, Fs, Fd, G = 0, S = 0, D = 0;
+  fterm(b1 - a1, d, &F, &Fs, &Fd);
+  G += F, S += Fs, D += Fd;
+  fterm(b1 - a0, d, &F, &Fs, &Fd);
+  G -= F, S -= Fs, D -= Fd;
+  fterm(b0 - a1, d, &F, &Fs, &Fd);
+  G -= F, S -= Fs, D -= Fd;
+  fterm(b0 - a0, d, &F, &Fs, &Fd);
+  G += F, S += Fs, D += Fd;
+  *gs = S;
+  *gd = D;
+  return G;
+}
+
+double mg_em_filament_pair(double a0, double a1, double b0, double b1, double d) {
+  double gs, gd;
+  return gpair(a0, a1, b0, b1, d, &gs, &gd);
+}
+
+/* Sides of a rectangle counter-clockwise seen from +y: top (z = +h/2) runs +x, bottom -x, the
+ * side at x = -l/2 runs +z and the one at x = +l/2 runs -z. A pair of parallel sides adds
+ * sign * G with sign = +1 for equal directions. */
+double mg_em_rect_mutual(const double ca[3], double la, double ha, const double cb[3], double lb,
+                         double hb, double grad[3]) {
+  const double rx = cb[0] - ca[0], ry = cb[1] - ca[1], rz = cb[2] - ca[2];
+  double M = 0, gx = 0, gy = 0, gz = 0, gs, gd;
+  /* sides along x: distance in (y, z) */
+  for (int pb = -1; pb <= 1; pb += 2)
+    for (int pa = -1; pa <= 1; pa += 2) {
+      const double sg = (double)(pa * pb);
+      const double dz = rz + 0.5 * pb * hb - 0.5 * pa * ha;
+      const double d = sqrt(ry * ry + dz * dz);
+      const double G = gpair(-0.5 * la, 0.5 * la, rx - 0.5 * lb, rx + 0.5 * lb, d, &gs, &gd);
+      M += sg * G;
+      gx += sg * gs;
+      gy += sg * gd * ry / d;
+      gz += sg * gd * dz / d;
+    }
+  /* sides along z: distance in (x, y); the side at +l/2 runs -z, at -l/2 runs +z */
+  for (int qb = -1; qb <= 1; qb += 2)
+    for (int qa = -1; qa <= 1; qa += 2) {
+      const double sg = (double)(qa * qb);
+      const double dx = rx + 0.5 * qb * lb - 0.5 * qa * la;
+      const double d = sqrt(ry * ry + dx * dx);
+      const double G = gpair(-0.5 * ha, 0.5 * ha, rz - 0.5 * hb, rz + 0.5 * hb, d, &gs, &gd);
+      M += sg * G;
+      gz += sg * gs;
+      gx += sg * gd * dx / d;
+      gy += sg * gd * ry / d;
+    }
+  if (grad) {
+    grad[0] = MG_MU0_4PI * gx;
+    grad[1] = MG_MU0_4PI * gy;
+    grad[2] = MG_MU0_4PI * gz;
+  }
+  return MG_MU0_4PI * M;
+}
