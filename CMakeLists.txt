@@ -27,7 +27,7 @@ pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
 find_package(OpenMP COMPONENTS C)
 
 # Warnings and sanitizers for every target of this project (never -ffast-math).
-add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter)
+add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter -Wno-format-truncation)
 if(MG_WERROR)
   add_compile_options(-Werror)
 endif()

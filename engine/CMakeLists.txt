@@ -8,7 +8,12 @@ mg_area_library(mg_signal
 target_link_libraries(mg_signal PUBLIC mg_base PkgConfig::FFTW)
 
 mg_area_library(mg_engine
-  engine_placeholder.c
+  yamltree.c
+  schema.c
+  scene.c
+  model.c
+  world.c
+  run.c
 )
 target_link_libraries(mg_engine PUBLIC mg_base mg_electromag mg_bodies mg_signal PkgConfig::YAML
                                        PkgConfig::HDF5)
@@ -21,6 +26,7 @@ target_link_libraries(maglev INTERFACE mg_engine mg_signal mg_bodies mg_electrom
 add_executable(maglev_cli
   main.c
   cli.c
+  cmd_run.c
   cmd_spectrum.c cmd_compare.c
 )
 set_target_properties(maglev_cli PROPERTIES OUTPUT_NAME maglev)

@@ -12,6 +12,10 @@ typedef struct mg_cli_command {
 } mg_cli_command;
 
 /* One declaration per command, implemented in engine/cmd_<name>.c. */
+int mg_cmd_run(int argc, char **argv);
+int mg_cmd_check(int argc, char **argv);
+int mg_cmd_show(int argc, char **argv);
+int mg_cmd_scene_doc(int argc, char **argv);
 int mg_cmd_spectrum(int argc, char **argv);
 int mg_cmd_compare(int argc, char **argv);
 

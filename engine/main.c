@@ -8,6 +8,10 @@
 /* The command table: name, function, one-line summary. Keep in step with `maglev --help`. */
 static const mg_cli_command commands[] = {
     /* Each area adds its line here. */
+    {"run", mg_cmd_run, "run a scene: time series, summary, spectra"},
+    {"check", mg_cmd_check, "validate scene files without running them"},
+    {"show", mg_cmd_show, "print the fully resolved scene"},
+    {"scene-doc", mg_cmd_scene_doc, "print the documentation of every scene key (docs/scenes.md)"},
     {"spectrum", mg_cmd_spectrum, "spectra, peaks and ride comfort of a run directory"},
     {"compare", mg_cmd_compare, "overlay the spectra of several runs in one PNG"},
     {"help", NULL, "show this help"},

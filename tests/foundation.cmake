@@ -1,2 +1,5 @@
 # Foundation tests: guideway geometry, scene files, the rigid train.
 mg_test(test_guideway SOURCES test_guideway.c LIBS mg_electromag CASES straight_frame curve_frame_orthonormal curve_project_roundtrip panel_sagitta)
+mg_test(test_scene SOURCES test_scene.c CASES valid_minimal unknown_key duplicate_key wrong_type
+        out_of_range missing_required missing_extends yaml_syntax semantic extends_merge
+        resolved_roundtrip docs_in_step)

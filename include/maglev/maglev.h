@@ -2,5 +2,13 @@
 #ifndef MAGLEV_H
 #define MAGLEV_H
 #include "maglev/base.h"
+#include "maglev/beam.h"
+#include "maglev/em.h"
 #include "maglev/guideway.h"
+#include "maglev/model.h"
+#include "maglev/run.h"
+#include "maglev/scene.h"
+#include "maglev/signal.h"
+#include "maglev/train.h"
+#include "maglev/world.h"
 #endif

@@ -1,0 +1,167 @@
+/* `maglev run`, `maglev check`, `maglev show` and `maglev scene-doc`: scenes in, run directories out. */
+#define _POSIX_C_SOURCE 200809L
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "maglev/maglev.h"
+
+static int load_scene(const char *cmd, const char *path, mg_scene *scene) {
+  mg_diag d = {0};
+  mg_status st = mg_scene_load(path, scene, &d);
+  if (st != MG_OK) {
+    char buf[2048];
+    fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
+    return 2;
+  }
+  (void)cmd;
+  return 0;
+}
+
+/* Progress bar on a terminal: simulated time, steps/s, ETA. */
+static void progress(double t, double t_end, double wall, long steps, void *user) {
+  (void)user;
+  const int width = 30;
+  double frac = t_end > 0 ? t / t_end : 0;
+  if (frac < 0) frac = 0;
+  if (frac > 1) frac = 1;
+  int fill = (int)(frac * width);
+  double rate = wall > 0 ? steps / wall : 0;
+  double eta = frac > 0.001 ? wall * (1 - frac) / frac : 0;
+  fprintf(stderr, "\r[%.*s%*s] t = %7.3f / %.3f s  %8.0f steps/s  ETA %5.0f s ", fill,
+          "##############################", width - fill, "", t, t_end, rate, eta);
+  if (frac >= 1) fputc('\n', stderr);
+  fflush(stderr);
+}
+
+static const char *run_help =
+    "usage: maglev run SCENE [-o DIR] [--quiet] [--no-analysis]\n"
+    "\n"
+    "Runs SCENE: settles the train to static equilibrium (simulation.settle), then steps the\n"
+    "recorded window (simulation.duration) with the fixed time step simulation.dt.\n"
+    "\n"
+    "  -o DIR          output directory (default: out/<scene name>)\n"
+    "  --quiet         no progress bar (it is shown only on a terminal anyway)\n"
+    "  --no-analysis   skip spectra, comfort figures and the plot at the end\n"
+    "\n"
+    "Writes DIR/timeseries.csv, DIR/summary.json, DIR/scene.yaml (the resolved scene) and,\n"
+    "unless --no-analysis, DIR/spectrum.csv and DIR/spectrum.png. See docs/outputs.md.\n"
+    "Exit codes: 0 ok, 1 the run failed (numerical trouble: the message names time, body and\n"
+    "value; what was written is kept), 2 bad input.\n";
+
+int mg_cmd_run(int argc, char **argv) {
+  const char *scene_path = NULL, *out = NULL;
+  int quiet = 0, analyze = 1, bad = 0;
+  for (int i = 1; i < argc; i++) {
+    const char *v;
+    if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+      fputs(run_help, stdout);
+      return 0;
+    } else if (mg_cli_opt(argc, argv, &i, "-o", &v, &bad)) {
+      out = v;
+    } else if (!strcmp(argv[i], "--quiet")) {
+      quiet = 1;
+    } else if (!strcmp(argv[i], "--no-analysis")) {
+      analyze = 0;
+    } else if (argv[i][0] == '-') {
+      fprintf(stderr, "maglev run: unknown option '%s'\n%s", argv[i], run_help);
+      return 2;
+    } else if (!scene_path) {
+      scene_path = argv[i];
+    } else {
+      fprintf(stderr, "maglev run: more than one scene given ('%s')\n", argv[i]);
+      return 2;
+    }
+    if (bad) return 2;
+  }
+  if (!scene_path) {
+    fputs(run_help, stderr);
+    return 2;
+  }
+  static mg_scene scene;
+  int rc = load_scene("run", scene_path, &scene);
+  if (rc) return rc;
+  char outbuf[600];
+  if (!out) {
+    snprintf(outbuf, sizeof outbuf, "out/%s", scene.name);
+    out = outbuf;
+  }
+  mg_run_opts opts = mg_run_opts_default();
+  opts.out_dir = out;
+  opts.analyze = analyze;
+  if (!quiet && isatty(2)) opts.progress = progress;
+  mg_run_result res;
+  mg_diag d = {0};
+  mg_status st = mg_run(&scene, &opts, &res, &d);
+  char buf[2048];
+  if (st == MG_ERR_NUMERIC) {
+    fprintf(stderr, "maglev run: the run failed: %s\n", d.message);
+    fprintf(stderr, "maglev run: outputs up to the failure are in %s/\n", out);
+    return 1;
+  }
+  if (st != MG_OK) {
+    fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
+    return st == MG_ERR_INPUT ? 2 : 1;
+  }
+  printf("%s: %.3f s simulated (+%.3f s settling) in %.2f s wall (%.2fx real time, %ld steps)\n",
+         scene.name, res.sim_time, scene.settle, res.wall,
+         res.wall > 0 ? (res.sim_time + scene.settle) / res.wall : 0, res.steps);
+  printf("outputs: %s/ (timeseries.csv, summary.json, scene.yaml%s)\n", out,
+         analyze ? ", spectrum.csv, spectrum.png" : "");
+  return 0;
+}
+
+int mg_cmd_check(int argc, char **argv) {
+  if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+    fputs("usage: maglev check SCENE...\n\nValidates scene files (extends: resolved) without running "
+          "them. Prints 'SCENE: ok' per valid file; errors as FILE:LINE:COL: error: MESSAGE.\n"
+          "Exit codes: 0 all valid, 2 at least one invalid.\n",
+          argc < 2 ? stderr : stdout);
+    return argc < 2 ? 2 : 0;
+  }
+  int rc = 0;
+  for (int i = 1; i < argc; i++) {
+    static mg_scene scene;
+    if (load_scene("check", argv[i], &scene) != 0) {
+      rc = 2;
+      continue;
+    }
+    mg_diag d = {0};
+    mg_model *m = mg_model_create(&scene, &d);
+    if (!m) {
+      char buf[2048];
+      fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
+      rc = 2;
+      continue;
+    }
+    mg_model_destroy(m);
+    printf("%s: ok\n", argv[i]);
+  }
+  return rc;
+}
+
+int mg_cmd_show(int argc, char **argv) {
+  if (argc != 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+    fputs("usage: maglev show SCENE\n\nPrints the fully resolved scene (extends: merged, every key with "
+          "its value, defaults included) as YAML.\n",
+          argc != 2 ? stderr : stdout);
+    return argc != 2 ? 2 : 0;
+  }
+  static mg_scene scene;
+  int rc = load_scene("show", argv[1], &scene);
+  if (rc) return rc;
+  mg_scene_write(stdout, &scene);
+  return 0;
+}
+
+int mg_cmd_scene_doc(int argc, char **argv) {
+  if (argc > 1) {
+    fputs("usage: maglev scene-doc\n\nPrints the documentation of every scene key (Markdown; "
+          "docs/scenes.md is this output).\n",
+          strcmp(argv[1], "--help") ? stderr : stdout);
+    return strcmp(argv[1], "--help") ? 2 : 0;
+  }
+  mg_scene_write_doc(stdout);
+  return 0;
+}

@@ -1,0 +1,224 @@
+/* A whole run: builds the world, settles it, steps the recorded window and writes the outputs. */
+#define _POSIX_C_SOURCE 200809L
+#include "maglev/run.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include "maglev/json.h"
+#include "maglev/model.h"
+#include "maglev/signal.h"
+#include "maglev/world.h"
+
+mg_run_opts mg_run_opts_default(void) {
+  mg_run_opts o = {0};
+  o.analyze = 1;
+  o.plot = 1;
+  o.record_every = 1;
+  return o;
+}
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+/* mkdir -p */
+static int make_dirs(const char *path) {
+  char buf[1024];
+  snprintf(buf, sizeof buf, "%s", path);
+  for (char *p = buf + 1; *p; p++) {
+    if (*p != '/') continue;
+    *p = 0;
+    if (mkdir(buf, 0777) != 0 && errno != EEXIST) return -1;
+    *p = '/';
+  }
+  if (mkdir(buf, 0777) != 0 && errno != EEXIST) return -1;
+  return 0;
+}
+
+static FILE *open_in(const char *dir, const char *name, char *path, size_t size) {
+  snprintf(path, size, "%s/%s", dir, name);
+  return fopen(path, "w");
+}
+
+static void write_header(FILE *f, int nbogie) {
+  fprintf(f, "t,acc_vertical,acc_lateral,disp_vertical,disp_lateral,speed");
+  for (int b = 0; b < nbogie; b++) fprintf(f, ",b%d_heave,b%d_sway", b + 1, b + 1);
+  for (int b = 0; b < nbogie; b++) fprintf(f, ",b%d_force_z,b%d_force_y", b + 1, b + 1);
+  fputc('\n', f);
+}
+
+static void write_row(FILE *f, const mg_outputs *o) {
+  fprintf(f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", o->t, o->acc_vertical, o->acc_lateral, o->disp_vertical,
+          o->disp_lateral, o->speed);
+  for (int b = 0; b < o->nbogie; b++) fprintf(f, ",%.9g,%.9g", o->bogie_heave[b], o->bogie_sway[b]);
+  for (int b = 0; b < o->nbogie; b++) fprintf(f, ",%.9g,%.9g", o->bogie_force_z[b], o->bogie_force_y[b]);
+  fputc('\n', f);
+}
+
+/* Running statistics of the output accelerations (r.m.s. and peak, about zero and the mean). */
+typedef struct stats {
+  double sum[2], sum2[2], peak[2];
+  long n;
+} stats;
+
+static void stats_add(stats *s, const mg_outputs *o) {
+  const double a[2] = {o->acc_vertical, o->acc_lateral};
+  for (int k = 0; k < 2; k++) {
+    s->sum[k] += a[k];
+    s->sum2[k] += a[k] * a[k];
+    if (fabs(a[k]) > s->peak[k]) s->peak[k] = fabs(a[k]);
+  }
+  s->n++;
+}
+
+static mg_status write_summary(const char *dir, const mg_scene *sc, const mg_run_result *r,
+                               const stats *st, const mg_analysis *an, const char *error,
+                               mg_diag *diag) {
+  char path[1200];
+  FILE *f = open_in(dir, "summary.json", path, sizeof path);
+  if (!f) return mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot write: %s", strerror(errno));
+  mg_json j;
+  mg_json_init(&j, f, 2, 0);
+  mg_json_object_begin(&j);
+  mg_json_key(&j, "name"); mg_json_string(&j, sc->name);
+  mg_json_key(&j, "scene"); mg_json_string(&j, sc->path);
+  char hash[32];
+  snprintf(hash, sizeof hash, "%016llx", (unsigned long long)mg_scene_hash(sc));
+  mg_json_key(&j, "scene_hash"); mg_json_string(&j, hash);
+  mg_json_key(&j, "seed"); mg_json_int(&j, (long long)sc->seed);
+  mg_json_key(&j, "version"); mg_json_string(&j, mg_version());
+  mg_json_key(&j, "status"); mg_json_string(&j, error ? "failed" : "ok");
+  if (error) { mg_json_key(&j, "error"); mg_json_string(&j, error); }
+  mg_json_key(&j, "dt"); mg_json_number(&j, sc->dt);
+  mg_json_key(&j, "duration"); mg_json_number(&j, sc->duration);
+  mg_json_key(&j, "settle"); mg_json_number(&j, sc->settle);
+  mg_json_key(&j, "simulated"); mg_json_number(&j, r->sim_time);
+  mg_json_key(&j, "steps"); mg_json_int(&j, r->steps);
+  mg_json_key(&j, "wall_time"); mg_json_number(&j, r->wall);
+  mg_json_key(&j, "real_time_factor");
+  mg_json_number(&j, r->wall > 0 ? (r->sim_time + sc->settle) / r->wall : 0);
+  mg_json_key(&j, "speed_kmh"); mg_json_number(&j, sc->speed * 3.6);
+  const char *axes[2] = {"vertical", "lateral"};
+  mg_json_key(&j, "acceleration");
+  mg_json_object_begin(&j);
+  for (int k = 0; k < 2; k++) {
+    const double n = st->n > 0 ? (double)st->n : 1.0;
+    const double mean = st->sum[k] / n;
+    mg_json_key(&j, axes[k]);
+    mg_json_object_begin(&j);
+    mg_json_key(&j, "rms"); mg_json_number(&j, sqrt(st->sum2[k] / n));
+    mg_json_key(&j, "rms_about_mean"); mg_json_number(&j, sqrt(fmax(0.0, st->sum2[k] / n - mean * mean)));
+    mg_json_key(&j, "mean"); mg_json_number(&j, mean);
+    mg_json_key(&j, "peak"); mg_json_number(&j, st->peak[k]);
+    mg_json_object_end(&j);
+  }
+  mg_json_object_end(&j);
+  if (an) {
+    fprintf(f, ",\n");
+    mg_analysis_write_json(f, an, 2);
+    fprintf(f, "\n}\n");
+  } else {
+    mg_json_object_end(&j);
+    fputc('\n', f);
+  }
+  if (fclose(f) != 0) return mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot write: %s", strerror(errno));
+  return MG_OK;
+}
+
+mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *res, mg_diag *diag) {
+  mg_run_opts opts = opts_in ? *opts_in : mg_run_opts_default();
+  mg_run_result r = {0};
+  const double t0 = now();
+  if (!opts.out_dir || make_dirs(opts.out_dir) != 0)
+    return mg_diag_set(diag, MG_ERR_IO, opts.out_dir ? opts.out_dir : "", 0, 0,
+                       "cannot create the output directory: %s", strerror(errno));
+  char path[1200];
+  FILE *fs = open_in(opts.out_dir, "scene.yaml", path, sizeof path);
+  if (!fs) return mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot write: %s", strerror(errno));
+  mg_scene_write(fs, sc);
+  fclose(fs);
+
+  mg_model *model = mg_model_create(sc, diag);
+  if (!model) return diag ? MG_ERR_INPUT : MG_ERR_INPUT;
+  mg_world_opts wopts = mg_world_opts_default();
+  mg_world *w = mg_world_create(model, &wopts, diag);
+  if (!w) {
+    mg_model_destroy(model);
+    return MG_ERR_INPUT;
+  }
+  FILE *ts = open_in(opts.out_dir, "timeseries.csv", path, sizeof path);
+  if (!ts) {
+    mg_world_destroy(w);
+    mg_model_destroy(model);
+    return mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot write: %s", strerror(errno));
+  }
+  write_header(ts, model->nbogie);
+
+  /* Settle, then the recorded window. */
+  const char *error = NULL;
+  mg_status st = mg_world_settle(w);
+  const long nsteps = (long)llround(sc->duration / sc->dt);
+  stats stt = {0};
+  double last_report = now();
+  r.steps = (long)ceil(sc->settle / sc->dt);
+  for (long i = 0; i < nsteps && st == MG_OK; i++) {
+    st = mg_world_step(w);
+    r.steps++;
+    if (st != MG_OK) break;
+    const mg_outputs *o = mg_world_outputs(w);
+    if ((i + 1) % sc->output_every == 0) {
+      write_row(ts, o);
+      stats_add(&stt, o);
+    }
+    r.sim_time = o->t;
+    if (opts.progress && now() - last_report > 0.2) {
+      last_report = now();
+      fflush(ts);
+      opts.progress(o->t, sc->duration, last_report - t0, r.steps, opts.progress_user);
+    }
+  }
+  fclose(ts);
+  if (st != MG_OK) {
+    error = mg_world_error(w);
+    mg_diag_set(diag, st, sc->path, 0, 0, "%s", error);
+    r.failed = 1;
+  }
+  r.wall = now() - t0;
+  if (opts.progress) opts.progress(r.sim_time, sc->duration, r.wall, r.steps, opts.progress_user);
+
+  /* Spectra and comfort figures of the recorded window. */
+  mg_analysis an;
+  int have_an = 0;
+  if (!r.failed && opts.analyze) {
+    mg_analysis_def ad = mg_analysis_def_default();
+    mg_diag ad_diag = {0};
+    if (mg_run_analyze(opts.out_dir, &ad, &an, &ad_diag) == MG_OK) {
+      have_an = 1;
+      if (opts.plot && mg_run_plot_spectrum(opts.out_dir, NULL, &ad_diag) != MG_OK) {
+        char buf[2048];
+        mg_log(MG_LOG_WARN, "no spectrum plot: %s", mg_diag_format(&ad_diag, buf, sizeof buf));
+      }
+    } else {
+      char buf[2048];
+      mg_log(MG_LOG_WARN, "no spectrum: %s", mg_diag_format(&ad_diag, buf, sizeof buf));
+    }
+  }
+  mg_diag sd = {0};
+  mg_status ss = write_summary(opts.out_dir, sc, &r, &stt, have_an ? &an : NULL, error, &sd);
+  mg_world_destroy(w);
+  mg_model_destroy(model);
+  if (res) *res = r;
+  if (st != MG_OK) return st;
+  if (ss != MG_OK) {
+    if (diag) *diag = sd;
+    return ss;
+  }
+  return MG_OK;
+}

@@ -1,0 +1,514 @@
+/* Scene files: schema-driven parsing, defaults, range checks, semantic checks, output and docs. */
+#define _POSIX_C_SOURCE 200809L
+#include "maglev/scene.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "schema.h"
+#include "yamltree.h"
+
+/* ---- defaults ---- */
+static void apply_defaults(const mg_schema_table *t, char *base) {
+  if (t->init) t->init(base);
+  for (int i = 0; i < t->nrows; i++) {
+    const mg_schema_row *r = &t->rows[i];
+    char *p = base + r->offset;
+    if (t->init && r->type != MG_T_SECTION && r->type != MG_T_NAMED_MAP) continue;
+    switch (r->type) {
+      case MG_T_DOUBLE:
+      case MG_T_SPEED:
+        *(double *)p = r->type == MG_T_SPEED ? r->def / 3.6 : r->def;
+        break;
+      case MG_T_INT:
+      case MG_T_BOOL:
+      case MG_T_ENUM:
+        *(int *)p = (int)r->def;
+        break;
+      case MG_T_U64:
+        *(uint64_t *)p = (uint64_t)r->def;
+        break;
+      case MG_T_STRING:
+        snprintf(p, r->size, "%s", r->def_str ? r->def_str : "");
+        break;
+      case MG_T_VEC3:
+        for (int k = 0; k < 3; k++) ((double *)p)[k] = r->vdef ? r->vdef[k] : 0.0;
+        break;
+      case MG_T_SECTION:
+        apply_defaults(r->sub, p);
+        break;
+      case MG_T_NAMED_MAP:
+        *(int *)(base + r->count_offset) = 0;
+        break;
+    }
+  }
+}
+
+/* ---- parsing ---- */
+static const char *type_name(const mg_schema_row *r) {
+  switch (r->type) {
+    case MG_T_DOUBLE: return "a number";
+    case MG_T_SPEED: return "a speed in km/h";
+    case MG_T_INT: return "a whole number";
+    case MG_T_U64: return "a whole number >= 0";
+    case MG_T_BOOL: return "true or false";
+    case MG_T_STRING: return "a string";
+    case MG_T_ENUM: return "one of the listed words";
+    case MG_T_VEC3: return "a list of three numbers [x, y, z]";
+    case MG_T_SECTION: return "a mapping of keys";
+    case MG_T_NAMED_MAP: return "a mapping of named entries";
+  }
+  return "?";
+}
+
+static mg_status err_at(mg_diag *d, const mg_ynode *n, const char *fmt, const char *path,
+                        const char *detail) {
+  return mg_diag_set(d, MG_ERR_INPUT, n->file, n->line, n->col, fmt, path, detail);
+}
+
+static int parse_number(const char *s, double *out) {
+  char *end;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (end == s || *end || errno == ERANGE || !isfinite(v)) return 0;
+  *out = v;
+  return 1;
+}
+
+static void range_text(const mg_schema_row *r, char *buf, size_t n) {
+  const char *lo = (r->flags & MG_F_MIN_EXCL) ? "greater than" : "at least";
+  const char *hi = (r->flags & MG_F_MAX_EXCL) ? "less than" : "at most";
+  if (isinf(r->min) && isinf(r->max))
+    snprintf(buf, n, "any finite number");
+  else if (isinf(r->max))
+    snprintf(buf, n, "%s %g", lo, r->min);
+  else if (isinf(r->min))
+    snprintf(buf, n, "%s %g", hi, r->max);
+  else
+    snprintf(buf, n, "%s %g and %s %g", lo, r->min, hi, r->max);
+}
+
+static int in_range(const mg_schema_row *r, double v) {
+  if ((r->flags & MG_F_MIN_EXCL) ? !(v > r->min) : !(v >= r->min)) return 0;
+  if ((r->flags & MG_F_MAX_EXCL) ? !(v < r->max) : !(v <= r->max)) return 0;
+  return 1;
+}
+
+static mg_status check_number(const mg_schema_row *r, const mg_ynode *n, const char *path,
+                              double *out, mg_diag *d) {
+  char detail[256];
+  if (n->kind != MG_Y_SCALAR || n->quoted || !parse_number(n->value, out)) {
+    snprintf(detail, sizeof detail, "%s, got %s", type_name(r),
+             n->kind == MG_Y_SCALAR ? n->value : (n->kind == MG_Y_MAP ? "a mapping" : "a list"));
+    return err_at(d, n, "%s must be %s", path, detail);
+  }
+  double v = r->type == MG_T_SPEED ? *out : *out;
+  if (!in_range(r, v)) {
+    char rng[128];
+    range_text(r, rng, sizeof rng);
+    snprintf(detail, sizeof detail, "%s%s%s, got %s", rng, r->unit[0] ? " " : "", r->unit, n->value);
+    return err_at(d, n, "%s must be %s", path, detail);
+  }
+  return MG_OK;
+}
+
+typedef struct parse_ctx {
+  mg_diag *diag;
+  char seen_path[4096]; /* not used: every key is checked where it is parsed */
+} parse_ctx;
+
+static mg_status parse_table(const mg_schema_table *t, const mg_ynode *map, char *base,
+                             const char *prefix, mg_diag *d);
+
+static mg_status parse_value(const mg_schema_row *r, const mg_ynode *n, char *base,
+                             const char *path, mg_diag *d) {
+  char *p = base + r->offset;
+  char detail[512];
+  double v;
+  mg_status st;
+  switch (r->type) {
+    case MG_T_DOUBLE:
+    case MG_T_SPEED:
+      if ((st = check_number(r, n, path, &v, d))) return st;
+      *(double *)p = r->type == MG_T_SPEED ? v / 3.6 : v;
+      return MG_OK;
+    case MG_T_INT:
+    case MG_T_U64:
+      if ((st = check_number(r, n, path, &v, d))) return st;
+      if (v != floor(v)) {
+        snprintf(detail, sizeof detail, "a whole number, got %s", n->value);
+        return err_at(d, n, "%s must be %s", path, detail);
+      }
+      if (r->type == MG_T_INT)
+        *(int *)p = (int)v;
+      else
+        *(uint64_t *)p = strtoull(n->value, NULL, 10);
+      return MG_OK;
+    case MG_T_BOOL:
+      if (n->kind == MG_Y_SCALAR && !n->quoted && (!strcmp(n->value, "true") || !strcmp(n->value, "false"))) {
+        *(int *)p = !strcmp(n->value, "true");
+        return MG_OK;
+      }
+      snprintf(detail, sizeof detail, "true or false, got %s", n->kind == MG_Y_SCALAR ? n->value : "a collection");
+      return err_at(d, n, "%s must be %s", path, detail);
+    case MG_T_STRING:
+      if (n->kind != MG_Y_SCALAR) return err_at(d, n, "%s must be %s", path, "a string");
+      if (strlen(n->value) >= r->size) {
+        snprintf(detail, sizeof detail, "at most %zu characters", r->size - 1);
+        return err_at(d, n, "%s must be %s", path, detail);
+      }
+      if ((r->flags & MG_F_PATH) && n->value[0] && n->value[0] != '/') {
+        /* Resolve relative to the file that gave the value. */
+        const char *slash = strrchr(n->file, '/');
+        char buf[2048];
+        if (slash)
+          snprintf(buf, sizeof buf, "%.*s/%s", (int)(slash - n->file), n->file, n->value);
+        else
+          snprintf(buf, sizeof buf, "%s", n->value);
+        snprintf(p, r->size, "%s", buf);
+      } else {
+        snprintf(p, r->size, "%s", n->value);
+      }
+      return MG_OK;
+    case MG_T_ENUM:
+      if (n->kind == MG_Y_SCALAR)
+        for (int k = 0; r->enums[k]; k++)
+          if (!strcmp(n->value, r->enums[k])) {
+            *(int *)p = k;
+            return MG_OK;
+          }
+      {
+        size_t off = 0;
+        off += (size_t)snprintf(detail + off, sizeof detail - off, "one of");
+        for (int k = 0; r->enums[k]; k++)
+          off += (size_t)snprintf(detail + off, sizeof detail - off, "%s %s", k ? "," : "", r->enums[k]);
+        snprintf(detail + off, sizeof detail - off, ", got %s", n->kind == MG_Y_SCALAR ? n->value : "a collection");
+      }
+      return err_at(d, n, "%s must be %s", path, detail);
+    case MG_T_VEC3: {
+      if (n->kind != MG_Y_SEQ || n->n != 3) return err_at(d, n, "%s must be %s", path, type_name(r));
+      for (int k = 0; k < 3; k++) {
+        char ip[600];
+        snprintf(ip, sizeof ip, "%s[%d]", path, k);
+        if ((st = check_number(r, n->items[k], ip, &v, d))) return st;
+        ((double *)p)[k] = v;
+      }
+      return MG_OK;
+    }
+    case MG_T_SECTION:
+      if (n->kind != MG_Y_MAP) return err_at(d, n, "%s must be %s", path, type_name(r));
+      return parse_table(r->sub, n, p, path, d);
+    case MG_T_NAMED_MAP: {
+      if (n->kind != MG_Y_MAP || n->n == 0)
+        return err_at(d, n, "%s must be %s", path, "a mapping of named entries (at least one)");
+      int *count = (int *)(base + r->count_offset);
+      for (int i = 0; i < n->n; i++) {
+        const mg_ynode *k = n->keys[i];
+        char ip[600];
+        snprintf(ip, sizeof ip, "%s.%s", path, k->value);
+        if (strlen(k->value) >= MG_NAME_MAX)
+          return err_at(d, k, "%s: %s", ip, "name too long");
+        if (i >= r->capacity) {
+          snprintf(detail, sizeof detail, "at most %d entries", r->capacity);
+          return err_at(d, k, "%s may have %s", path, detail);
+        }
+        char *item = p + (size_t)i * r->item_size;
+        apply_defaults(r->sub, item);
+        snprintf(item + r->name_offset, MG_NAME_MAX, "%s", k->value);
+        *(int *)(item + r->line_offset) = k->line;
+        if (n->items[i]->kind != MG_Y_MAP)
+          return err_at(d, n->items[i], "%s must be %s", ip, "a mapping of keys");
+        if ((st = parse_table(r->sub, n->items[i], item, ip, d))) return st;
+      }
+      *count = n->n;
+      return MG_OK;
+    }
+  }
+  return MG_ERR_INTERNAL;
+}
+
+static mg_status parse_table(const mg_schema_table *t, const mg_ynode *map, char *base,
+                             const char *prefix, mg_diag *d) {
+  /* Unknown keys first: a typo is the likeliest mistake. */
+  for (int i = 0; i < map->n; i++) {
+    const mg_ynode *k = map->keys[i];
+    int found = 0;
+    for (int j = 0; j < t->nrows && !found; j++) found = !strcmp(k->value, t->rows[j].key);
+    if (!found) {
+      char allowed[1024];
+      size_t off = 0;
+      for (int j = 0; j < t->nrows && off < sizeof allowed; j++)
+        off += (size_t)snprintf(allowed + off, sizeof allowed - off, "%s%s", j ? ", " : "", t->rows[j].key);
+      char path[600];
+      snprintf(path, sizeof path, "%s%s%s", prefix, prefix[0] ? "." : "", k->value);
+      return mg_diag_set(d, MG_ERR_INPUT, k->file, k->line, k->col,
+                         "unknown key '%s' (allowed here: %s)", path, allowed);
+    }
+  }
+  for (int j = 0; j < t->nrows; j++) {
+    const mg_schema_row *r = &t->rows[j];
+    char path[600];
+    snprintf(path, sizeof path, "%s%s%s", prefix, prefix[0] ? "." : "", r->key);
+    const mg_ynode *v = mg_ynode_get(map, r->key);
+    if (!v) {
+      if (r->flags & MG_F_REQUIRED)
+        return mg_diag_set(d, MG_ERR_INPUT, map->file, map->line, map->col,
+                           "missing required key '%s' (%s%s%s)", path, r->doc,
+                           r->unit[0] ? ", " : "", r->unit);
+      continue;
+    }
+    mg_status st = parse_value(r, v, base, path, d);
+    if (st) return st;
+  }
+  return MG_OK;
+}
+
+/* ---- semantic checks across keys (each names the key and line where it can) ---- */
+/* Sets an input error at `key` of mapping `parent` (or at the mapping when the key is absent). */
+static mg_status key_err(mg_diag *d, const mg_ynode *parent, const char *key, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static mg_status key_err(mg_diag *d, const mg_ynode *parent, const char *key, const char *fmt, ...) {
+  const mg_ynode *n = key ? mg_ynode_get(parent, key) : NULL;
+  if (!n) n = parent;
+  char msg[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  return mg_diag_set(d, MG_ERR_INPUT, n->file, n->line, n->col, "%s", msg);
+}
+
+static mg_status semantic_checks(mg_scene *s, const mg_ynode *root, mg_diag *d) {
+  const mg_ynode *cars = mg_ynode_get(mg_ynode_get(root, "train"), "cars");
+  for (int i = 0; i < s->ncar; i++) {
+    mg_car_def *c = &s->car[i];
+    const mg_ynode *cn = cars ? cars->items[i] : root;
+    if (!(c->rear_support > c->front_support))
+      return key_err(d, cn, "rear_support",
+                         "train.cars.%s.rear_support must be greater than front_support (%g m), got %g",
+                         c->name, c->front_support, c->rear_support);
+    if (c->rear_support > c->length)
+      return key_err(d, cn, "rear_support",
+                         "train.cars.%s.rear_support must be at most the car length (%g m), got %g",
+                         c->name, c->length, c->rear_support);
+    if (!c->elastic && !c->mass_from_beam && !(c->mass > 0))
+      return key_err(d, cn, NULL,
+                         "train.cars.%s.mass must be given (> 0 kg) for a rigid car without mass_from_beam",
+                         c->name);
+    if (c->elastic || c->mass_from_beam) {
+      const mg_ynode *bn = mg_ynode_get(cn, "beam");
+      if (!(c->beam.end_length < 0.5 * c->length))
+        return key_err(d, bn ? bn : cn, bn ? "end_length" : "beam",
+                           "train.cars.%s.beam.end_length must be less than half the car length (%g m), got %g",
+                           c->name, 0.5 * c->length, c->beam.end_length);
+      if (c->front_support != 0.0 || fabs(c->rear_support - c->length) > 1e-9)
+        if (c->elastic)
+          return key_err(d, cn, "front_support",
+                             "train.cars.%s: an elastic car must be supported at its two ends "
+                             "(front_support 0, rear_support = length %g m)", c->name, c->length);
+    }
+    if (c->box[0] == 0.0 && c->box[1] == 0.0 && c->box[2] == 0.0) {
+      c->box[0] = c->length;
+      c->box[1] = 2.9;
+      c->box[2] = 3.1;
+    } else if (!(c->box[0] > 0 && c->box[1] > 0 && c->box[2] > 0)) {
+      return key_err(d, cn, "box",
+                         "train.cars.%s.box must have three positive sizes", c->name);
+    }
+  }
+  if (s->settle > 0 && s->settle < 10 * s->dt) {
+    const mg_ynode *sim = mg_ynode_get(root, "simulation");
+    return key_err(d, sim ? sim : root, sim ? "settle" : NULL,
+                       "simulation.settle must be 0 or at least 10 time steps (%g s), got %g",
+                       10 * s->dt, s->settle);
+  }
+  return MG_OK;
+}
+
+static mg_status scene_from_tree(const mg_ytree *t, const char *path, mg_scene *s, mg_diag *d) {
+  memset(s, 0, sizeof *s);
+  apply_defaults(&mg_scene_schema, (char *)s);
+  snprintf(s->path, sizeof s->path, "%s", path);
+  mg_status st = parse_table(&mg_scene_schema, t->root, (char *)s, "", d);
+  if (st) return st;
+  if (!s->name[0]) {
+    const char *b = strrchr(path, '/');
+    b = b ? b + 1 : path;
+    snprintf(s->name, sizeof s->name, "%.*s", (int)strcspn(b, "."), b);
+  }
+  return semantic_checks(s, t->root, d);
+}
+
+mg_status mg_scene_load(const char *path, mg_scene *s, mg_diag *d) {
+  mg_ytree t;
+  mg_status st = mg_ytree_load(&t, path, d);
+  if (st) return st;
+  st = scene_from_tree(&t, path, s, d);
+  mg_ytree_free(&t);
+  return st;
+}
+
+mg_status mg_scene_load_string(const char *text, const char *name, const char *dir, mg_scene *s,
+                               mg_diag *d) {
+  mg_ytree t;
+  mg_status st = mg_ytree_load_string(&t, text, name, dir ? dir : ".", d);
+  if (st) return st;
+  st = scene_from_tree(&t, name, s, d);
+  mg_ytree_free(&t);
+  return st;
+}
+
+/* ---- output of the resolved scene ---- */
+static void write_quoted(FILE *f, const char *s) {
+  fputc('"', f);
+  for (; *s; s++) {
+    if (*s == '"' || *s == '\\') fputc('\\', f);
+    fputc(*s, f);
+  }
+  fputc('"', f);
+}
+
+static void write_table(FILE *f, const mg_schema_table *t, const char *base, int indent) {
+  for (int i = 0; i < t->nrows; i++) {
+    const mg_schema_row *r = &t->rows[i];
+    const char *p = base + r->offset;
+    fprintf(f, "%*s%s:", indent, "", r->key);
+    switch (r->type) {
+      case MG_T_DOUBLE: fprintf(f, " %.17g\n", *(const double *)p); break;
+      case MG_T_SPEED: fprintf(f, " %.17g\n", *(const double *)p * 3.6); break;
+      case MG_T_INT: fprintf(f, " %d\n", *(const int *)p); break;
+      case MG_T_U64: fprintf(f, " %llu\n", (unsigned long long)*(const uint64_t *)p); break;
+      case MG_T_BOOL: fprintf(f, " %s\n", *(const int *)p ? "true" : "false"); break;
+      case MG_T_ENUM: fprintf(f, " %s\n", r->enums[*(const int *)p]); break;
+      case MG_T_STRING: fputc(' ', f); write_quoted(f, p); fputc('\n', f); break;
+      case MG_T_VEC3: {
+        const double *v = (const double *)p;
+        fprintf(f, " [%.17g, %.17g, %.17g]\n", v[0], v[1], v[2]);
+        break;
+      }
+      case MG_T_SECTION:
+        fputc('\n', f);
+        write_table(f, r->sub, p, indent + 2);
+        break;
+      case MG_T_NAMED_MAP: {
+        fputc('\n', f);
+        int n = *(const int *)(base + r->count_offset);
+        for (int k = 0; k < n; k++) {
+          const char *item = p + (size_t)k * r->item_size;
+          fprintf(f, "%*s%s:\n", indent + 2, "", item + r->name_offset);
+          write_table(f, r->sub, item, indent + 4);
+        }
+        break;
+      }
+    }
+  }
+}
+
+void mg_scene_write(FILE *f, const mg_scene *s) {
+  fprintf(f, "# resolved scene (every key, defaults included) of %s\n", s->path);
+  write_table(f, &mg_scene_schema, (const char *)s, 0);
+}
+
+uint64_t mg_scene_hash(const mg_scene *s) {
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  if (!f) return 0;
+  /* Hash the content, not the path it was loaded from. */
+  write_table(f, &mg_scene_schema, (const char *)s, 0);
+  fclose(f);
+  uint64_t h = 1469598103934665603ull;
+  for (size_t i = 0; i < len; i++) {
+    h ^= (unsigned char)buf[i];
+    h *= 1099511628211ull;
+  }
+  free(buf);
+  return h;
+}
+
+/* ---- documentation ---- */
+/* Formats the value of row r stored at base (for the docs of tables with an init function). */
+static void value_text(const mg_schema_row *r, const char *base, char *buf, size_t n) {
+  const char *p = base + r->offset;
+  switch (r->type) {
+    case MG_T_DOUBLE: snprintf(buf, n, "%g", *(const double *)p); break;
+    case MG_T_SPEED: snprintf(buf, n, "%g", *(const double *)p * 3.6); break;
+    case MG_T_INT: snprintf(buf, n, "%d", *(const int *)p); break;
+    case MG_T_U64: snprintf(buf, n, "%llu", (unsigned long long)*(const uint64_t *)p); break;
+    case MG_T_BOOL: snprintf(buf, n, "%s", *(const int *)p ? "true" : "false"); break;
+    case MG_T_ENUM: snprintf(buf, n, "%s", r->enums[*(const int *)p]); break;
+    case MG_T_STRING: snprintf(buf, n, "\"%s\"", p); break;
+    case MG_T_VEC3: {
+      const double *v = (const double *)p;
+      snprintf(buf, n, "[%g, %g, %g]", v[0], v[1], v[2]);
+      break;
+    }
+    default: snprintf(buf, n, "see below");
+  }
+}
+
+static void doc_table(FILE *f, const mg_schema_table *t, const char *prefix) {
+  char *dflt = NULL;
+  if (t->init) {
+    dflt = calloc(1, t->size);
+    t->init(dflt);
+  }
+  fprintf(f, "\n### `%s`\n\n%s.\n\n| key | type | default | allowed | unit | meaning |\n|---|---|---|---|---|---|\n",
+          prefix[0] ? prefix : "(top level)", t->doc);
+  for (int i = 0; i < t->nrows; i++) {
+    const mg_schema_row *r = &t->rows[i];
+    char def[128] = "", rng[160] = "";
+    switch (r->type) {
+      case MG_T_DOUBLE: case MG_T_SPEED: case MG_T_INT: case MG_T_U64:
+        snprintf(def, sizeof def, "%g", r->def);
+        range_text(r, rng, sizeof rng);
+        break;
+      case MG_T_BOOL: snprintf(def, sizeof def, "%s", r->def ? "true" : "false"); break;
+      case MG_T_ENUM: {
+        snprintf(def, sizeof def, "%s", r->enums[(int)r->def]);
+        size_t off = 0;
+        for (int k = 0; r->enums[k]; k++)
+          off += (size_t)snprintf(rng + off, sizeof rng - off, "%s`%s`", k ? ", " : "", r->enums[k]);
+        break;
+      }
+      case MG_T_STRING: snprintf(def, sizeof def, "\"%s\"", r->def_str ? r->def_str : ""); break;
+      case MG_T_VEC3:
+        snprintf(def, sizeof def, "[%g, %g, %g]", r->vdef ? r->vdef[0] : 0, r->vdef ? r->vdef[1] : 0, r->vdef ? r->vdef[2] : 0);
+        range_text(r, rng, sizeof rng);
+        break;
+      case MG_T_SECTION: snprintf(def, sizeof def, "see below"); break;
+      case MG_T_NAMED_MAP: snprintf(def, sizeof def, "see below"); break;
+    }
+    if (dflt) value_text(r, dflt, def, sizeof def);
+    if (r->flags & MG_F_REQUIRED) snprintf(def, sizeof def, "**required**");
+    fprintf(f, "| `%s` | %s | %s | %s | %s | %s |\n", r->key, type_name(r), def, rng, r->unit, r->doc);
+  }
+  free(dflt);
+  for (int i = 0; i < t->nrows; i++) {
+    const mg_schema_row *r = &t->rows[i];
+    char path[512];
+    if (r->type == MG_T_SECTION) {
+      snprintf(path, sizeof path, "%s%s%s", prefix, prefix[0] ? "." : "", r->key);
+      doc_table(f, r->sub, path);
+    } else if (r->type == MG_T_NAMED_MAP) {
+      snprintf(path, sizeof path, "%s%s%s.<name>", prefix, prefix[0] ? "." : "", r->key);
+      doc_table(f, r->sub, path);
+    }
+  }
+}
+
+void mg_scene_write_doc(FILE *f) {
+  fprintf(f,
+          "# Scene files\n\n"
+          "<!-- Generated by `maglev scene-doc` from the schema table (engine/schema.c); "
+          "a test checks that this file is in step. Do not edit by hand. -->\n\n"
+          "A scene is a YAML mapping. `extends: FILE` (relative to the scene file) loads another "
+          "scene first and merges this one on top of it: mappings merge key by key, any other "
+          "value replaces. Unknown keys, duplicate keys, wrong types, values out of range and missing "
+          "required keys are errors that name the file, line, column and key. Speeds are given in "
+          "km/h; everything else is SI.\n");
+  doc_table(f, &mg_scene_schema, "");
+}

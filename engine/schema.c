@@ -1,0 +1,200 @@
+/* The scene schema tables: every key of a scene file, its type, default, range, unit and meaning. */
+#include "schema.h"
+
+#include <math.h>
+
+#include "maglev/scene.h"
+
+#define ARRAY_LEN(a) ((int)(sizeof(a) / sizeof((a)[0])))
+#define INF HUGE_VAL
+
+/* Row helpers: D = double, I = int, B = bool, E = enum, V = vec3, S = section. */
+#define D(st, k, field, dflt, lo, hi, fl, u, d) \
+  {.key = k, .type = MG_T_DOUBLE, .offset = offsetof(st, field), .def = dflt, .min = lo, .max = hi, .flags = fl, .unit = u, .doc = d}
+#define I(st, k, field, dflt, lo, hi, fl, d) \
+  {.key = k, .type = MG_T_INT, .offset = offsetof(st, field), .def = dflt, .min = lo, .max = hi, .flags = fl, .unit = "", .doc = d}
+#define B(st, k, field, dflt, d) \
+  {.key = k, .type = MG_T_BOOL, .offset = offsetof(st, field), .def = dflt, .unit = "", .doc = d}
+#define E(st, k, field, dflt, words, d) \
+  {.key = k, .type = MG_T_ENUM, .offset = offsetof(st, field), .def = dflt, .enums = words, .unit = "", .doc = d}
+#define V(st, k, field, x, lo, hi, fl, u, d) \
+  {.key = k, .type = MG_T_VEC3, .offset = offsetof(st, field), .vdef = x, .min = lo, .max = hi, .flags = fl, .unit = u, .doc = d}
+#define S(st, k, field, table, d) \
+  {.key = k, .type = MG_T_SECTION, .offset = offsetof(st, field), .sub = &table, .unit = "", .doc = d}
+#define TABLE(var, nm, dc, rows) const mg_schema_table var = {nm, dc, rows, ARRAY_LEN(rows), NULL, 0}
+/* A table whose defaults come from the library's def_default() function. */
+#define TABLE_INIT(var, nm, dc, rows, fn, st) \
+  const mg_schema_table var = {nm, dc, rows, ARRAY_LEN(rows), fn, sizeof(st)}
+
+static void init_beam(void *p) { *(mg_beam_def *)p = mg_beam_def_default(); }
+static void init_em(void *p) { *(mg_em_def *)p = mg_em_def_default(); }
+static void init_guideway(void *p) { *(mg_guideway_def *)p = mg_guideway_def_default(); }
+
+static const double zero3[3] = {0, 0, 0};
+static const double bogie_box[3] = {4.8, 3.0, 1.0};
+static const char *const stepper_words[] = {"quickstep", "step", NULL};
+static const char *const lev_words[] = {"linear", "circuits", NULL};
+static const char *const body_words[] = {"rigid", "elastic", NULL};
+static const char *const side_words[] = {"right", "left", NULL};
+
+/* ---- train.cars.<name>.suspension ---- */
+static const mg_schema_row suspension_rows[] = {
+    D(mg_suspension_def, "bounce_hz", bounce_hz, 1.2, 0, 20, MG_F_MIN_EXCL, "Hz",
+      "vertical natural frequency of the car on its air springs with the bogies held fixed; sets the spring stiffness from the car's mass"),
+    D(mg_suspension_def, "sway_hz", sway_hz, 1.2, 0, 20, MG_F_MIN_EXCL, "Hz",
+      "lateral natural frequency of the car on its air springs with the bogies held fixed"),
+    D(mg_suspension_def, "damping_ratio_vertical", damping_ratio_vertical, 0.15, 0, 2, 0, "",
+      "damping ratio of the vertical dampers at bounce_hz"),
+    D(mg_suspension_def, "damping_ratio_lateral", damping_ratio_lateral, 0.15, 0, 2, 0, "",
+      "damping ratio of the lateral dampers at sway_hz"),
+    D(mg_suspension_def, "spring_y", spring_y, 1.1, 0, 5, MG_F_MIN_EXCL, "m",
+      "lateral position of the two air springs at each car end (at +y and -y)"),
+    D(mg_suspension_def, "link_stiffness", link_stiffness, 2.0e7, 0, INF, MG_F_MIN_EXCL, "N/m",
+      "stiffness of the longitudinal link at each car end"),
+    D(mg_suspension_def, "link_damping", link_damping, 2.0e5, 0, INF, 0, "N s/m",
+      "damping of the longitudinal link at each car end"),
+    D(mg_suspension_def, "height", height, 1.3, 0, 5, 0, "m",
+      "height of the car's centre of gravity above the bogie reference point (SC coil centres)"),
+};
+static TABLE(suspension_table, "suspension", "secondary suspension of one car", suspension_rows);
+
+/* ---- train.cars.<name>.beam ---- */
+static const char *const straddle_words[] = {"weighted", "midpoint", NULL};
+static const mg_schema_row beam_rows[] = {
+    D(mg_beam_def, "radius", radius, 2.052, 0, 10, MG_F_MIN_EXCL, "m", "radius of the solid circular section"),
+    I(mg_beam_def, "nodes", nodes, 37, 3, 401, 0, "number of nodes (ODE bodies) of the chain"),
+    D(mg_beam_def, "end_length", end_length, 3.275, 0, INF, 0, "m",
+      "length a of each end zone with e_end and rho_end (0: uniform beam); must be less than half the car length"),
+    D(mg_beam_def, "e_end", E_end, 4.0e7, 0, INF, MG_F_MIN_EXCL, "Pa", "Young's modulus of the end zones"),
+    D(mg_beam_def, "e_mid", E_mid, 3.0e7, 0, INF, MG_F_MIN_EXCL, "Pa", "Young's modulus of the middle part"),
+    D(mg_beam_def, "rho_end", rho_end, 90.0, 0, INF, MG_F_MIN_EXCL, "kg/m^3", "density of the end zones"),
+    D(mg_beam_def, "rho_mid", rho_mid, 16.96, 0, INF, MG_F_MIN_EXCL, "kg/m^3", "density of the middle part"),
+    D(mg_beam_def, "poisson", poisson, 0.3, -1, 0.5, MG_F_MIN_EXCL | MG_F_MAX_EXCL, "", "Poisson ratio"),
+    D(mg_beam_def, "damping_ratio", damping_ratio, 0.02, 0, 0.5, 0, "",
+      "structural (stiffness-proportional) damping ratio at damping_hz"),
+    D(mg_beam_def, "damping_hz", damping_hz, 10.5, 0, INF, MG_F_MIN_EXCL, "Hz", "frequency at which damping_ratio holds"),
+    B(mg_beam_def, "shear", shear, 1, "Timoshenko shear flexibility (false: Euler-Bernoulli)"),
+    B(mg_beam_def, "axial_correction", axial_correction, 1, "add a distance joint per segment so the axial stiffness is E A"),
+    E(mg_beam_def, "straddle", straddle, 0, straddle_words,
+      "properties of the segment straddling x = end_length: weighted (length-weighted mass and flexibility) or midpoint"),
+};
+static TABLE_INIT(beam_table, "beam", "elastic car body: a Timoshenko beam as a chain of ODE bodies (SPEC §2)", beam_rows,
+                  init_beam, mg_beam_def);
+
+/* ---- train.cars.<name> ---- */
+static const mg_schema_row car_rows[] = {
+    E(mg_car_def, "body", elastic, 0, body_words, "rigid: one ODE body; elastic: the 37-node chain"),
+    D(mg_car_def, "length", length, 0, 0, 100, MG_F_REQUIRED | MG_F_MIN_EXCL, "m", "car body length"),
+    D(mg_car_def, "mass", mass, 0, 0, INF, MG_F_MIN_EXCL, "kg",
+      "mass of the rigid car body (ignored when mass_from_beam is true or the body is elastic)"),
+    B(mg_car_def, "mass_from_beam", mass_from_beam, 0,
+      "the rigid body takes the elastic model's mass and inertia (rigid-vs-elastic comparisons)"),
+    V(mg_car_def, "box", box, zero3, 0, 100, 0, "m",
+      "size of the box whose inertia the rigid car body has [x, y, z]; [0, 0, 0]: length x 2.9 x 3.1"),
+    D(mg_car_def, "front_support", front_support, 0, 0, 100, 0, "m",
+      "position of the front support (bogie) measured back from the car's front end"),
+    D(mg_car_def, "rear_support", rear_support, 0, 0, 100, MG_F_REQUIRED, "m",
+      "position of the rear support (bogie) measured back from the car's front end"),
+    S(mg_car_def, "suspension", suspension, suspension_table, "secondary suspension at both ends"),
+    S(mg_car_def, "beam", beam, beam_table, "elastic model parameters (also used for mass_from_beam)"),
+};
+static TABLE(car_table, "car", "one car body, named by its key", car_rows);
+
+static const mg_schema_row bogie_rows[] = {
+    D(mg_bogie_def, "mass", mass, 5600, 0, INF, MG_F_MIN_EXCL, "kg", "bogie mass including its SC magnet units"),
+    V(mg_bogie_def, "box", box, bogie_box, 0, 100, MG_F_MIN_EXCL, "m", "size of the box whose inertia the bogie has [x, y, z]"),
+    D(mg_bogie_def, "magnet_x", magnet_x, 2.025, 0, 10, MG_F_MIN_EXCL, "m",
+      "half the distance between the front and rear magnet units (where the linear levitation acts)"),
+    D(mg_bogie_def, "magnet_y", magnet_y, 1.40, 0, 10, MG_F_MIN_EXCL, "m", "lateral position of the SC coil planes"),
+};
+static TABLE(bogie_table, "bogie", "the bogies (all alike)", bogie_rows);
+
+static const mg_schema_row linear_rows[] = {
+    D(mg_linear_lev_def, "kz", kz, 5.0e6, 0, INF, MG_F_MIN_EXCL, "N/m", "vertical stiffness per bogie towards the null line"),
+    D(mg_linear_lev_def, "ky", ky, 3.0e6, 0, INF, MG_F_MIN_EXCL, "N/m", "lateral stiffness per bogie towards the guideway centre"),
+    D(mg_linear_lev_def, "cz", cz, 6.0e4, 0, INF, 0, "N s/m", "vertical damping per bogie"),
+    D(mg_linear_lev_def, "cy", cy, 4.0e4, 0, INF, 0, "N s/m", "lateral damping per bogie"),
+};
+static TABLE(linear_table, "linear", "levitation: linear — spring-dampers at the magnet units", linear_rows);
+
+static const mg_schema_row wheel_rows[] = {
+    D(mg_wheel_def, "sink", sink, 0.10, 0, 1, MG_F_MIN_EXCL, "m", "SC coil sink below the null line at which the support wheels touch"),
+    D(mg_wheel_def, "stiffness", stiffness, 2.0e7, 0, INF, MG_F_MIN_EXCL, "N/m", "wheel contact stiffness per bogie"),
+    D(mg_wheel_def, "damping", damping, 2.0e5, 0, INF, 0, "N s/m", "wheel contact damping per bogie (compression only)"),
+};
+static TABLE(wheel_table, "wheels", "support wheels (unilateral vertical contact)", wheel_rows);
+
+static const mg_schema_row train_rows[] = {
+    {.key = "speed_kmh", .type = MG_T_SPEED, .offset = offsetof(mg_scene, speed), .def = 500, .min = 0,
+     .max = 1000, .unit = "km/h", .doc = "set speed (held by the speed controller)"},
+    D(mg_scene, "start_s", start_s, 200.0, -INF, INF, 0, "m", "arc length of the lead car's front end at t = 0"),
+    E(mg_scene, "levitation", levitation, 0, lev_words,
+      "linear: spring-damper levitation and guidance; circuits: the electromagnetic solver"),
+    D(mg_scene, "speed_gain", speed_gain, 2.0e5, 0, INF, 0, "N s/m",
+      "speed controller gain: thrust per bogie per m/s of speed error (levitation: linear)"),
+    {.key = "cars", .type = MG_T_NAMED_MAP, .offset = offsetof(mg_scene, car), .sub = &car_table,
+     .count_offset = offsetof(mg_scene, ncar), .item_size = sizeof(mg_car_def),
+     .name_offset = offsetof(mg_car_def, name), .line_offset = offsetof(mg_car_def, line),
+     .capacity = MG_MAX_CARS, .flags = MG_F_REQUIRED, .unit = "",
+     .doc = "the car bodies, front to rear, each under its own name; N cars run on N+1 articulated bogies"},
+    S(mg_scene, "bogie", bogie, bogie_table, "bogie parameters"),
+    S(mg_scene, "linear", linear, linear_table, "levitation: linear parameters"),
+    S(mg_scene, "wheels", wheels, wheel_table, "support wheels"),
+};
+static TABLE(train_table, "train", "the train", train_rows);
+
+static const mg_schema_row sim_rows[] = {
+    D(mg_scene, "dt", dt, 0.0005, 0, 0.01, MG_F_MIN_EXCL, "s", "fixed time step"),
+    D(mg_scene, "duration", duration, 5.0, 0, 1e5, MG_F_MIN_EXCL, "s", "length of the recorded window"),
+    D(mg_scene, "settle", settle, 2.0, 0, 1e4, 0, "s",
+      "settling time before the recorded window (kinetic relaxation to static equilibrium)"),
+    E(mg_scene, "stepper", stepper, 0, stepper_words, "ODE stepper: quickstep (iterative) or step (direct)"),
+    I(mg_scene, "iterations", iterations, 20, 1, 10000, 0, "QuickStep iterations"),
+    I(mg_scene, "output_every", output_every, 1, 1, 1000000, 0, "write outputs every N steps"),
+    I(mg_scene, "threads", threads, 1, 1, 64, 0, "worker threads"),
+    D(mg_scene, "max_offset", max_offset, 0.5, 0, 100, MG_F_MIN_EXCL, "m",
+      "a body this far from its nominal track position stops the run (divergence)"),
+    D(mg_scene, "gravity", gravity, 9.80665, 0, 100, 0, "m/s^2", "gravitational acceleration"),
+};
+static TABLE(sim_table, "simulation", "time stepping", sim_rows);
+
+static const mg_schema_row guideway_rows[] = {
+    D(mg_guideway_def, "radius", radius, 0, 0, INF, 0, "m", "curve radius; 0 = straight"),
+    E(mg_guideway_def, "curve_direction", curve_left, 1, side_words, "direction the curve turns"),
+    D(mg_guideway_def, "cant", cant, 0, -0.5, 0.5, 0, "rad", "cant angle, positive banks towards the curve's centre"),
+    D(mg_guideway_def, "lead_in", lead_in, 0, 0, INF, 0, "m", "straight length before the curve (entered directly, no transition)"),
+    D(mg_guideway_def, "panel_length", panel_length, 12.58, 0, 1000, MG_F_MIN_EXCL, "m", "length of one rigid guideway panel"),
+    D(mg_guideway_def, "wall_y", wall_y, 1.55, 0, 10, MG_F_MIN_EXCL, "m",
+      "lateral position of each wall's levitation-coil plane"),
+    D(mg_guideway_def, "panel_offset", panel_offset, 0, -INF, INF, 0, "m", "arc length at which panel 0 starts"),
+};
+static TABLE_INIT(guideway_table, "guideway", "the guideway alignment and panels", guideway_rows, init_guideway,
+                  mg_guideway_def);
+
+/* ---- em: the electromagnetic solver (levitation: circuits) and the coil irregularities ---- */
+static const mg_schema_row em_rows[] = {
+    D(mg_em_def, "sc_mmf", sc_mmf, 700e3, 0, INF, MG_F_MIN_EXCL, "A", "magnetomotive force of each SC coil"),
+    D(mg_em_def, "coil_error", coil_error, 0, 0, 0.1, 0, "m",
+      "bound of each figure-eight coil's random displacement (y and z, uniform, independent per coil)"),
+    D(mg_em_def, "panel_error", panel_error, 0, 0, 0.1, 0, "m",
+      "bound of each panel's random rigid displacement (y and z, uniform, walls independent)"),
+    {.key = "offsets_file", .type = MG_T_STRING, .offset = offsetof(mg_em_def, offsets_file), .size = 512,
+     .def_str = "", .flags = MG_F_PATH, .unit = "",
+     .doc = "CSV of explicit figure-eight offsets (wall,panel,coil,dy_m,dz_m) added to the random ones; relative to the scene file"},
+};
+static TABLE_INIT(em_table, "em", "electromagnetic solver and ground-coil irregularities (SPEC §3, §4)", em_rows, init_em,
+                  mg_em_def);
+
+static const mg_schema_row root_rows[] = {
+    {.key = "name", .type = MG_T_STRING, .offset = offsetof(mg_scene, name), .size = MG_NAME_MAX,
+     .def_str = "", .unit = "", .doc = "short name of the scene (legends, reports); defaults to the file name"},
+    {.key = "description", .type = MG_T_STRING, .offset = offsetof(mg_scene, description), .size = 256,
+     .def_str = "", .unit = "", .doc = "one line on what the scene is for"},
+    {.key = "seed", .type = MG_T_U64, .offset = offsetof(mg_scene, seed), .def = 1, .min = 0,
+     .max = 1.8e19, .unit = "", .doc = "seed of every random quantity (irregularities, solver ordering)"},
+    {.key = "simulation", .type = MG_T_SECTION, .offset = 0, .sub = &sim_table, .unit = "", .doc = "time stepping and run length"},
+    {.key = "train", .type = MG_T_SECTION, .offset = 0, .sub = &train_table, .unit = "", .doc = "the train"},
+    S(mg_scene, "guideway", guideway, guideway_table, "the guideway"),
+    S(mg_scene, "em", em, em_table, "electromagnetic solver"),
+};
+TABLE(mg_scene_schema, "scene", "a scene file", root_rows);

@@ -1,0 +1,368 @@
+/* The world: ODE world + train + levitation (linear or the EM solver) + speed control, stepping
+ * with numerical checks, settling, and the measured outputs. */
+#include "maglev/world.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "maglev/em.h"
+#include "maglev/guideway.h"
+#include "maglev/train.h"
+
+struct mg_world {
+  const mg_model *model;
+  mg_world_opts opts;
+  dWorldID ode;
+  mg_guideway gw;
+  mg_train *train;
+  mg_em *em;                 /* levitation: circuits */
+  mg_em_body_state *em_state;
+  mg_em_wrench *em_out;
+  double t;                  /* simulated time [s] (negative during settling) */
+  long steps;
+  int settling;
+  double prev_vel[3];        /* measured body velocity at the previous step (accelerations) */
+  int have_prev;
+  mg_outputs out;
+  char error[1024];
+};
+
+mg_world_opts mg_world_opts_default(void) {
+  mg_world_opts o = {0};
+  return o;
+}
+
+static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/* Static sink estimate of each bogie: its load over the levitation stiffness. */
+static void sink_estimate(const mg_model *m, double *sink) {
+  for (int b = 0; b < m->nbogie; b++)
+    sink[b] = m->scene.levitation == MG_LEV_LINEAR ? m->bogie_load[b] / m->scene.linear.kz : 0.04;
+}
+
+mg_world *mg_world_create(const mg_model *m, const mg_world_opts *opts, mg_diag *diag) {
+  mg_ode_init();
+  const mg_scene *sc = &m->scene;
+  mg_world *w = calloc(1, sizeof *w);
+  if (!w) {
+    mg_diag_set(diag, MG_ERR_NOMEM, sc->path, 0, 0, "out of memory");
+    return NULL;
+  }
+  w->model = m;
+  w->opts = opts ? *opts : mg_world_opts_default();
+  mg_guideway_init(&w->gw, &sc->guideway);
+  /* ODE's RNG (QuickStep's row reordering) is process-global: seed it from the scene so that a
+   * run is a function of (scene, seed). */
+  dRandSetSeed((unsigned long)(sc->seed & 0xffffffffu));
+  w->ode = dWorldCreate();
+  dWorldSetGravity(w->ode, 0, 0, -sc->gravity);
+  dWorldSetQuickStepNumIterations(w->ode, sc->iterations);
+  dWorldSetAutoDisableFlag(w->ode, 0);
+  double sink[MG_MAX_CARS + 1] = {0};
+  if (!w->opts.hold_bogies) sink_estimate(m, sink);
+  w->train = mg_train_create(w->ode, m, &w->gw, sink, sc->dt, diag);
+  if (!w->train) {
+    mg_world_destroy(w);
+    return NULL;
+  }
+  if (w->opts.hold_bogies)
+    for (int b = 0; b < m->nbogie; b++) dBodySetKinematic(mg_train_bogie(w->train, b));
+  if (sc->levitation == MG_LEV_CIRCUITS) {
+    w->em = mg_em_create(&sc->em, &w->gw, m->nbogie, sc->seed, diag);
+    if (!w->em) {
+      if (diag && !diag->file[0]) snprintf(diag->file, sizeof diag->file, "%s", sc->path);
+      mg_world_destroy(w);
+      return NULL;
+    }
+    w->em_state = calloc((size_t)m->nbogie, sizeof *w->em_state);
+    w->em_out = calloc((size_t)m->nbogie, sizeof *w->em_out);
+  }
+  w->out.nbogie = m->nbogie;
+  return w;
+}
+
+void mg_world_destroy(mg_world *w) {
+  if (!w) return;
+  mg_em_destroy(w->em);
+  free(w->em_state);
+  free(w->em_out);
+  mg_train_destroy(w->train);
+  if (w->ode) dWorldDestroy(w->ode);
+  free(w);
+}
+
+/* levitation: linear — spring-dampers at the four magnet units of each bogie towards the null
+ * line (vertical) and the bogie's centred position (lateral), in the track frame. */
+static void apply_linear_levitation(mg_world *w) {
+  const mg_scene *sc = &w->model->scene;
+  const mg_linear_lev_def *L = &sc->linear;
+  for (int b = 0; b < w->model->nbogie; b++) {
+    dBodyID body = mg_train_bogie(w->train, b);
+    double fz_tot = 0, fy_tot = 0;
+    for (int ix = -1; ix <= 1; ix += 2)
+      for (int iy = -1; iy <= 1; iy += 2) {
+        const double px = ix * sc->bogie.magnet_x, py = iy * sc->bogie.magnet_y;
+        dVector3 p, v;
+        dBodyGetRelPointPos(body, px, py, 0, p);
+        dBodyGetRelPointVel(body, px, py, 0, v);
+        double s, y, z, n[3], u[3];
+        mg_guideway_project(&w->gw, p, &s, &y, &z);
+        mg_guideway_frame(&w->gw, s, NULL, NULL, n, u);
+        const double fz = -0.25 * (L->kz * z + L->cz * dot3(v, u));
+        const double fy = -0.25 * (L->ky * (y - py) + L->cy * dot3(v, n));
+        dBodyAddForceAtPos(body, fz * u[0] + fy * n[0], fz * u[1] + fy * n[1], fz * u[2] + fy * n[2],
+                           p[0], p[1], p[2]);
+        fz_tot += fz;
+        fy_tot += fy;
+      }
+    w->out.bogie_force_z[b] = fz_tot;
+    w->out.bogie_force_y[b] = fy_tot;
+  }
+}
+
+/* Support wheels: a unilateral vertical contact at each magnet unit when the sink exceeds
+ * wheels.sink (a quarter of the stiffness each, damping only while compressing). */
+static void apply_wheels(mg_world *w) {
+  const mg_scene *sc = &w->model->scene;
+  for (int b = 0; b < w->model->nbogie; b++) {
+    dBodyID body = mg_train_bogie(w->train, b);
+    for (int ix = -1; ix <= 1; ix += 2)
+      for (int iy = -1; iy <= 1; iy += 2) {
+        dVector3 p, v;
+        dBodyGetRelPointPos(body, ix * sc->bogie.magnet_x, iy * sc->bogie.magnet_y, 0, p);
+        double s, y, z, u[3];
+        mg_guideway_project(&w->gw, p, &s, &y, &z);
+        const double pen = -z - sc->wheels.sink;
+        if (pen <= 0) continue;
+        dBodyGetRelPointVel(body, ix * sc->bogie.magnet_x, iy * sc->bogie.magnet_y, 0, v);
+        mg_guideway_frame(&w->gw, s, NULL, NULL, NULL, u);
+        double f = 0.25 * (sc->wheels.stiffness * pen - sc->wheels.damping * dot3(v, u));
+        if (f < 0) f = 0;
+        dBodyAddForceAtPos(body, f * u[0], f * u[1], f * u[2], p[0], p[1], p[2]);
+      }
+  }
+}
+
+/* Speed control for levitation: linear (the EM solver's LSM controller does it for circuits):
+ * a thrust per bogie proportional to the speed error, along the track. */
+static void apply_speed_control(mg_world *w) {
+  const mg_scene *sc = &w->model->scene;
+  for (int b = 0; b < w->model->nbogie; b++) {
+    dBodyID body = mg_train_bogie(w->train, b);
+    const dReal *p = dBodyGetPosition(body), *v = dBodyGetLinearVel(body);
+    double s, y, z, t[3];
+    mg_guideway_project(&w->gw, p, &s, &y, &z);
+    mg_guideway_frame(&w->gw, s, NULL, t, NULL, NULL);
+    const double f = sc->speed_gain * (sc->speed - dot3(v, t));
+    dBodyAddForce(body, f * t[0], f * t[1], f * t[2]);
+  }
+}
+
+static mg_status apply_em(mg_world *w) {
+  const int nb = w->model->nbogie;
+  for (int b = 0; b < nb; b++) {
+    dBodyID body = mg_train_bogie(w->train, b);
+    const dReal *p = dBodyGetPosition(body), *R = dBodyGetRotation(body);
+    const dReal *v = dBodyGetLinearVel(body), *om = dBodyGetAngularVel(body);
+    mg_em_body_state *st = &w->em_state[b];
+    for (int k = 0; k < 3; k++) {
+      st->pos[k] = p[k];
+      st->vel[k] = v[k];
+      st->angvel[k] = om[k];
+      for (int j = 0; j < 3; j++) st->R[3 * k + j] = R[4 * k + j];
+    }
+  }
+  if (mg_em_step(w->em, w->t, w->model->scene.dt, w->em_state, w->em_out) != 0) {
+    snprintf(w->error, sizeof w->error, "%s", mg_em_last_error(w->em));
+    return MG_ERR_NUMERIC;
+  }
+  for (int b = 0; b < nb; b++) {
+    dBodyID body = mg_train_bogie(w->train, b);
+    dBodyAddForce(body, w->em_out[b].force[0], w->em_out[b].force[1], w->em_out[b].force[2]);
+    dBodyAddTorque(body, w->em_out[b].torque[0], w->em_out[b].torque[1], w->em_out[b].torque[2]);
+    mg_em_bogie_info info;
+    if (mg_em_bogie_info_get(w->em, b, &info) == 0) {
+      w->out.bogie_force_z[b] = info.lift;
+      w->out.bogie_force_y[b] = info.guidance;
+    }
+  }
+  return MG_OK;
+}
+
+/* Kinetic relaxation during settling: each body's velocity relative to its nominal motion (the
+ * set speed along the track, turning with the curve) decays with a time constant of 50 ms. */
+static void relax_velocities(mg_world *w) {
+  const double f = exp(-w->model->scene.dt / 0.05);
+  const double speed = w->model->scene.speed;
+  const mg_guideway_def *d = &w->gw.def;
+  for (int i = 0; i < mg_train_body_count(w->train); i++) {
+    dBodyID b = mg_train_body(w->train, i);
+    if (dBodyIsKinematic(b)) continue;
+    const dReal *p = dBodyGetPosition(b), *v = dBodyGetLinearVel(b), *om = dBodyGetAngularVel(b);
+    double s, y, z, t[3];
+    mg_guideway_project(&w->gw, p, &s, &y, &z);
+    mg_guideway_frame(&w->gw, s, NULL, t, NULL, NULL);
+    double yaw = (d->radius > 0 && s >= d->lead_in) ? (d->curve_left ? 1 : -1) * speed / d->radius : 0;
+    dBodySetLinearVel(b, speed * t[0] + f * (v[0] - speed * t[0]), speed * t[1] + f * (v[1] - speed * t[1]),
+                      speed * t[2] + f * (v[2] - speed * t[2]));
+    dBodySetAngularVel(b, f * om[0], f * om[1], yaw + f * (om[2] - yaw));
+  }
+}
+
+/* Moves the kinematic (held) bogies along the track at the set speed. */
+static void move_held_bogies(mg_world *w) {
+  for (int b = 0; b < w->model->nbogie; b++) {
+    dBodyID body = mg_train_bogie(w->train, b);
+    double s = w->model->bogie_s[b] + w->model->scene.speed * (w->t + w->model->scene.dt);
+    double r[3], t[3], n[3], u[3];
+    mg_guideway_frame(&w->gw, s, r, t, n, u);
+    /* Held bogies sit on the null line: the velocity that reaches the target in one step. */
+    const dReal *p = dBodyGetPosition(body);
+    const double dt = w->model->scene.dt;
+    dBodySetLinearVel(body, (r[0] - p[0]) / dt, (r[1] - p[1]) / dt, (r[2] - p[2]) / dt);
+  }
+}
+
+/* Checks every body for non-finite values and for leaving the allowed range around its nominal
+ * track position; fills w->error naming time, body and value. */
+static mg_status check_bodies(mg_world *w) {
+  const mg_scene *sc = &w->model->scene;
+  for (int i = 0; i < mg_train_body_count(w->train); i++) {
+    dBodyID b = mg_train_body(w->train, i);
+    const dReal *p = dBodyGetPosition(b), *v = dBodyGetLinearVel(b), *om = dBodyGetAngularVel(b);
+    for (int k = 0; k < 3; k++)
+      if (!isfinite(p[k]) || !isfinite(v[k]) || !isfinite(om[k])) {
+        snprintf(w->error, sizeof w->error,
+                 "t = %.6f s: body %s: non-finite state (position %g %g %g, velocity %g %g %g)", w->t,
+                 mg_train_body_name(w->train, i), p[0], p[1], p[2], v[0], v[1], v[2]);
+        return MG_ERR_NUMERIC;
+      }
+    double s, y, z;
+    mg_guideway_project(&w->gw, p, &s, &y, &z);
+    const double zoff = i < w->model->nbogie ? z : z - sc->car[0].suspension.height;
+    if (fabs(y) > sc->max_offset || fabs(zoff) > sc->max_offset) {
+      snprintf(w->error, sizeof w->error,
+               "t = %.6f s: body %s: %s offset %.4g m from its nominal track position exceeds "
+               "simulation.max_offset = %g m (the run diverged)",
+               w->t, mg_train_body_name(w->train, i), fabs(y) > sc->max_offset ? "lateral" : "vertical",
+               fabs(y) > sc->max_offset ? y : zoff, sc->max_offset);
+      return MG_ERR_NUMERIC;
+    }
+  }
+  char msg[512];
+  if (mg_ode_take_errors(msg, sizeof msg)) {
+    snprintf(w->error, sizeof w->error, "t = %.6f s: ODE reported an error: %s", w->t, msg);
+    return MG_ERR_NUMERIC;
+  }
+  return MG_OK;
+}
+
+static void measure(mg_world *w) {
+  const mg_model *m = w->model;
+  const mg_scene *sc = &m->scene;
+  mg_outputs *o = &w->out;
+  o->t = w->t;
+  dBodyID cg = mg_train_car_cg_body(w->train, m->measured_car);
+  const dReal *p = dBodyGetPosition(cg), *v = dBodyGetLinearVel(cg), *R = dBodyGetRotation(cg);
+  double s, y, z, tt[3];
+  mg_guideway_project(&w->gw, p, &s, &y, &z);
+  mg_guideway_frame(&w->gw, s, NULL, tt, NULL, NULL);
+  /* Specific force (what an accelerometer on the car measures): a - g, in the car's own axes. */
+  double a[3] = {0, 0, 0};
+  if (w->have_prev)
+    for (int k = 0; k < 3; k++) a[k] = (v[k] - w->prev_vel[k]) / sc->dt;
+  a[2] += sc->gravity;
+  const double ey[3] = {R[1], R[5], R[9]}, ez[3] = {R[2], R[6], R[10]};
+  o->acc_lateral = w->have_prev ? dot3(a, ey) : 0.0;
+  o->acc_vertical = w->have_prev ? dot3(a, ez) - sc->gravity : 0.0;
+  for (int k = 0; k < 3; k++) w->prev_vel[k] = v[k];
+  w->have_prev = 1;
+  o->disp_vertical = z - sc->car[m->measured_car].suspension.height;
+  o->disp_lateral = y;
+  o->speed = dot3(v, tt);
+  for (int b = 0; b < m->nbogie; b++) {
+    double bs, by, bz;
+    mg_guideway_project(&w->gw, dBodyGetPosition(mg_train_bogie(w->train, b)), &bs, &by, &bz);
+    o->bogie_heave[b] = bz;
+    o->bogie_sway[b] = by;
+  }
+}
+
+static mg_status step_once(mg_world *w) {
+  const mg_scene *sc = &w->model->scene;
+  mg_train_apply_suspension(w->train);
+  if (!w->opts.hold_bogies) {
+    if (sc->levitation == MG_LEV_LINEAR) {
+      apply_linear_levitation(w);
+      apply_speed_control(w);
+    } else {
+      mg_status st = apply_em(w);
+      if (st) return st;
+    }
+    apply_wheels(w);
+  } else {
+    move_held_bogies(w);
+  }
+  if (sc->stepper == MG_STEP_QUICK)
+    dWorldQuickStep(w->ode, sc->dt);
+  else
+    dWorldStep(w->ode, sc->dt);
+  if (w->settling) relax_velocities(w);
+  w->t += sc->dt;
+  w->steps++;
+  mg_status st = check_bodies(w);
+  if (st) return st;
+  measure(w);
+  return MG_OK;
+}
+
+mg_status mg_world_settle(mg_world *w) {
+  const mg_scene *sc = &w->model->scene;
+  if (w->opts.no_settle || sc->settle <= 0) return MG_OK;
+  const long n = (long)ceil(sc->settle / sc->dt);
+  w->settling = 1;
+  w->t = -n * sc->dt;
+  mg_status st = MG_OK;
+  for (long i = 0; i < n && st == MG_OK; i++) st = step_once(w);
+  w->settling = 0;
+  w->t = 0.0;
+  return st;
+}
+
+mg_status mg_world_step(mg_world *w) { return step_once(w); }
+
+const char *mg_world_error(const mg_world *w) { return w->error; }
+const mg_outputs *mg_world_outputs(const mg_world *w) { return &w->out; }
+double mg_world_time(const mg_world *w) { return w->t; }
+dWorldID mg_world_ode(const mg_world *w) { return w->ode; }
+int mg_world_body_count(const mg_world *w) { return mg_train_body_count(w->train); }
+dBodyID mg_world_body(const mg_world *w, int i) { return mg_train_body(w->train, i); }
+const char *mg_world_body_name(const mg_world *w, int i) { return mg_train_body_name(w->train, i); }
+int mg_world_find_body(const mg_world *w, const char *name) {
+  for (int i = 0; i < mg_train_body_count(w->train); i++)
+    if (!strcmp(mg_train_body_name(w->train, i), name)) return i;
+  return -1;
+}
+dBodyID mg_world_bogie(const mg_world *w, int i) { return mg_train_bogie(w->train, i); }
+
+uint64_t mg_world_state_hash(const mg_world *w) {
+  uint64_t h = 1469598103934665603ull;
+  for (int i = 0; i < mg_train_body_count(w->train); i++) {
+    dBodyID b = mg_train_body(w->train, i);
+    const dReal *arrs[4] = {dBodyGetPosition(b), dBodyGetQuaternion(b), dBodyGetLinearVel(b),
+                            dBodyGetAngularVel(b)};
+    for (int a = 0; a < 4; a++)
+      for (int k = 0; k < (a == 1 ? 4 : 3); k++) {
+        double v = arrs[a][k];
+        unsigned char bytes[sizeof v];
+        memcpy(bytes, &v, sizeof v);
+        for (size_t j = 0; j < sizeof v; j++) {
+          h ^= bytes[j];
+          h *= 1099511628211ull;
+        }
+      }
+  }
+  return h;
+}

@@ -1,0 +1,340 @@
+/* YAML documents (libyaml events) as node trees with source positions; the extends: merge. */
+#define _POSIX_C_SOURCE 200809L
+#include "yamltree.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <yaml.h>
+
+#define MG_EXTENDS_DEPTH 16
+
+static const char *add_file(mg_ytree *t, const char *name) {
+  for (int i = 0; i < t->nfiles; i++)
+    if (!strcmp(t->files[i], name)) return t->files[i];
+  t->files = realloc(t->files, (size_t)(t->nfiles + 1) * sizeof *t->files);
+  t->files[t->nfiles] = strdup(name);
+  return t->files[t->nfiles++];
+}
+
+static void node_free(mg_ynode *n) {
+  if (!n) return;
+  for (int i = 0; i < n->n; i++) {
+    node_free(n->items[i]);
+    if (n->keys) node_free(n->keys[i]);
+  }
+  free(n->items);
+  free(n->keys);
+  free(n->value);
+  free(n);
+}
+
+void mg_ytree_free(mg_ytree *t) {
+  node_free(t->root);
+  for (int i = 0; i < t->nfiles; i++) free(t->files[i]);
+  free(t->files);
+  memset(t, 0, sizeof *t);
+}
+
+static mg_ynode *node_new(mg_ynode_kind kind, const char *file, const yaml_mark_t *m) {
+  mg_ynode *n = calloc(1, sizeof *n);
+  n->kind = kind;
+  n->file = file;
+  n->line = (int)m->line + 1;
+  n->col = (int)m->column + 1;
+  return n;
+}
+
+static void node_push(mg_ynode *parent, mg_ynode *key, mg_ynode *item) {
+  parent->items = realloc(parent->items, (size_t)(parent->n + 1) * sizeof *parent->items);
+  if (parent->kind == MG_Y_MAP) {
+    parent->keys = realloc(parent->keys, (size_t)(parent->n + 1) * sizeof *parent->keys);
+    parent->keys[parent->n] = key;
+  }
+  parent->items[parent->n++] = item;
+}
+
+mg_ynode *mg_ynode_get(const mg_ynode *map, const char *key) {
+  if (!map || map->kind != MG_Y_MAP) return NULL;
+  for (int i = 0; i < map->n; i++)
+    if (!strcmp(map->keys[i]->value, key)) return map->items[i];
+  return NULL;
+}
+
+/* Recursive descent over libyaml events. */
+typedef struct parser {
+  yaml_parser_t p;
+  const char *file;
+  mg_diag *diag;
+  mg_status st;
+} parser;
+
+static int next_event(parser *ps, yaml_event_t *ev) {
+  if (!yaml_parser_parse(&ps->p, ev)) {
+    ps->st = mg_diag_set(ps->diag, MG_ERR_INPUT, ps->file, (int)ps->p.problem_mark.line + 1,
+                         (int)ps->p.problem_mark.column + 1, "YAML syntax: %s%s%s",
+                         ps->p.problem ? ps->p.problem : "invalid",
+                         ps->p.context ? " " : "", ps->p.context ? ps->p.context : "");
+    return 0;
+  }
+  return 1;
+}
+
+static mg_ynode *parse_node(parser *ps, yaml_event_t *ev);
+
+static mg_ynode *parse_node(parser *ps, yaml_event_t *ev) {
+  mg_ynode *n = NULL;
+  switch (ev->type) {
+    case YAML_ALIAS_EVENT:
+      ps->st = mg_diag_set(ps->diag, MG_ERR_INPUT, ps->file, (int)ev->start_mark.line + 1,
+                           (int)ev->start_mark.column + 1,
+                           "YAML aliases (*name) are not supported in scene files; use extends:");
+      return NULL;
+    case YAML_SCALAR_EVENT:
+      n = node_new(MG_Y_SCALAR, ps->file, &ev->start_mark);
+      n->value = strndup((const char *)ev->data.scalar.value, ev->data.scalar.length);
+      n->quoted = ev->data.scalar.style == YAML_SINGLE_QUOTED_SCALAR_STYLE ||
+                  ev->data.scalar.style == YAML_DOUBLE_QUOTED_SCALAR_STYLE;
+      return n;
+    case YAML_SEQUENCE_START_EVENT: {
+      n = node_new(MG_Y_SEQ, ps->file, &ev->start_mark);
+      for (;;) {
+        yaml_event_t e;
+        if (!next_event(ps, &e)) break;
+        if (e.type == YAML_SEQUENCE_END_EVENT) {
+          yaml_event_delete(&e);
+          return n;
+        }
+        mg_ynode *item = parse_node(ps, &e);
+        yaml_event_delete(&e);
+        if (!item) break;
+        node_push(n, NULL, item);
+      }
+      node_free(n);
+      return NULL;
+    }
+    case YAML_MAPPING_START_EVENT: {
+      n = node_new(MG_Y_MAP, ps->file, &ev->start_mark);
+      for (;;) {
+        yaml_event_t e;
+        if (!next_event(ps, &e)) break;
+        if (e.type == YAML_MAPPING_END_EVENT) {
+          yaml_event_delete(&e);
+          return n;
+        }
+        mg_ynode *key = parse_node(ps, &e);
+        yaml_event_delete(&e);
+        if (!key) break;
+        if (key->kind != MG_Y_SCALAR) {
+          ps->st = mg_diag_set(ps->diag, MG_ERR_INPUT, ps->file, key->line, key->col,
+                               "mapping keys must be plain words");
+          node_free(key);
+          break;
+        }
+        mg_ynode *prev = NULL;
+        for (int i = 0; i < n->n; i++)
+          if (!strcmp(n->keys[i]->value, key->value)) prev = n->keys[i];
+        if (prev) {
+          ps->st = mg_diag_set(ps->diag, MG_ERR_INPUT, ps->file, key->line, key->col,
+                               "duplicate key '%s' (first given at line %d)", key->value, prev->line);
+          node_free(key);
+          break;
+        }
+        if (!next_event(ps, &e)) {
+          node_free(key);
+          break;
+        }
+        mg_ynode *val = parse_node(ps, &e);
+        yaml_event_delete(&e);
+        if (!val) {
+          node_free(key);
+          break;
+        }
+        node_push(n, key, val);
+      }
+      node_free(n);
+      return NULL;
+    }
+    default:
+      ps->st = mg_diag_set(ps->diag, MG_ERR_INPUT, ps->file, (int)ev->start_mark.line + 1,
+                           (int)ev->start_mark.column + 1, "unexpected YAML structure");
+      return NULL;
+  }
+}
+
+/* Parses one document into *out, recording the file name in t's file list. */
+static mg_status parse_root(mg_ytree *t, const char *text, size_t len, const char *file,
+                            mg_diag *diag, mg_ynode **out) {
+  parser ps = {.file = add_file(t, file), .diag = diag, .st = MG_OK};
+  yaml_parser_initialize(&ps.p);
+  yaml_parser_set_input_string(&ps.p, (const unsigned char *)text, len);
+  yaml_event_t ev;
+  mg_ynode *root = NULL;
+  int done = 0;
+  while (!done && next_event(&ps, &ev)) {
+    switch (ev.type) {
+      case YAML_STREAM_START_EVENT:
+      case YAML_DOCUMENT_START_EVENT:
+        break;
+      case YAML_DOCUMENT_END_EVENT:
+      case YAML_STREAM_END_EVENT:
+        done = 1;
+        break;
+      default:
+        if (root) {
+          ps.st = mg_diag_set(diag, MG_ERR_INPUT, ps.file, (int)ev.start_mark.line + 1,
+                              (int)ev.start_mark.column + 1, "more than one YAML document");
+          done = 1;
+          break;
+        }
+        root = parse_node(&ps, &ev);
+        if (!root) done = 1;
+    }
+    yaml_event_delete(&ev);
+  }
+  yaml_parser_delete(&ps.p);
+  if (ps.st == MG_OK && !root) {
+    /* An empty file is an empty mapping. */
+    yaml_mark_t m = {0, 0, 0};
+    root = node_new(MG_Y_MAP, ps.file, &m);
+  }
+  if (ps.st == MG_OK && root->kind != MG_Y_MAP)
+    ps.st = mg_diag_set(diag, MG_ERR_INPUT, ps.file, root->line, root->col,
+                        "a scene file must be a mapping of keys (key: value)");
+  if (ps.st != MG_OK) {
+    node_free(root);
+    return ps.st;
+  }
+  *out = root;
+  return MG_OK;
+}
+
+mg_status mg_ytree_parse(mg_ytree *t, const char *text, size_t len, const char *file, mg_diag *diag) {
+  memset(t, 0, sizeof *t);
+  mg_status st = parse_root(t, text, len, file, diag, &t->root);
+  if (st != MG_OK) mg_ytree_free(t);
+  return st;
+}
+
+/* Merges `over` on top of `base` (both mappings); consumes `over`. */
+static void merge_into(mg_ynode *base, mg_ynode *over) {
+  for (int i = 0; i < over->n; i++) {
+    mg_ynode *k = over->keys[i], *v = over->items[i];
+    int found = -1;
+    for (int j = 0; j < base->n; j++)
+      if (!strcmp(base->keys[j]->value, k->value)) found = j;
+    if (found < 0) {
+      node_push(base, k, v);
+    } else if (base->items[found]->kind == MG_Y_MAP && v->kind == MG_Y_MAP) {
+      merge_into(base->items[found], v);
+      node_free(k);
+    } else {
+      node_free(base->items[found]);
+      node_free(base->keys[found]);
+      base->items[found] = v;
+      base->keys[found] = k;
+    }
+  }
+  free(over->items);
+  free(over->keys);
+  over->items = over->keys = NULL;
+  over->n = 0;
+  node_free(over);
+}
+
+static char *read_file(const char *path, size_t *len) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  size_t cap = 4096, n = 0;
+  char *buf = malloc(cap);
+  for (;;) {
+    if (n + 4096 > cap) buf = realloc(buf, cap *= 2);
+    size_t r = fread(buf + n, 1, 4096, f);
+    n += r;
+    if (r < 4096) break;
+  }
+  fclose(f);
+  buf[n] = 0;
+  *len = n;
+  return buf;
+}
+
+static void dir_of(const char *path, char *dir, size_t size) {
+  const char *slash = strrchr(path, '/');
+  if (!slash)
+    snprintf(dir, size, ".");
+  else
+    snprintf(dir, size, "%.*s", (int)(slash - path), path);
+}
+
+/* Resolves root's extends: (recursively), removing the key from the tree. */
+static mg_status resolve_extends(mg_ytree *t, mg_ynode **root, const char *dir, int depth, mg_diag *diag) {
+  mg_ynode *ext = NULL;
+  int idx = -1;
+  for (int i = 0; i < (*root)->n; i++)
+    if (!strcmp((*root)->keys[i]->value, "extends")) idx = i;
+  if (idx < 0) return MG_OK;
+  ext = (*root)->items[idx];
+  if (ext->kind != MG_Y_SCALAR)
+    return mg_diag_set(diag, MG_ERR_INPUT, ext->file, ext->line, ext->col,
+                       "extends must be a file path (a string)");
+  if (depth >= MG_EXTENDS_DEPTH)
+    return mg_diag_set(diag, MG_ERR_INPUT, ext->file, ext->line, ext->col,
+                       "extends: chain deeper than %d files (a cycle?)", MG_EXTENDS_DEPTH);
+  char path[1024];
+  if (ext->value[0] == '/')
+    snprintf(path, sizeof path, "%s", ext->value);
+  else
+    snprintf(path, sizeof path, "%s/%s", dir, ext->value);
+  size_t len;
+  char *text = read_file(path, &len);
+  if (!text)
+    return mg_diag_set(diag, MG_ERR_INPUT, ext->file, ext->line, ext->col,
+                       "extends: cannot read '%s': %s", path, strerror(errno));
+  mg_ynode *broot = NULL;
+  mg_status st = parse_root(t, text, len, path, diag, &broot);
+  free(text);
+  if (st != MG_OK) return st;
+  char bdir[1024];
+  dir_of(path, bdir, sizeof bdir);
+  st = resolve_extends(t, &broot, bdir, depth + 1, diag);
+  if (st != MG_OK) {
+    node_free(broot);
+    return st;
+  }
+  /* Drop extends: from the derived tree, then merge it on top of the base. */
+  node_free((*root)->keys[idx]);
+  node_free((*root)->items[idx]);
+  for (int i = idx; i < (*root)->n - 1; i++) {
+    (*root)->keys[i] = (*root)->keys[i + 1];
+    (*root)->items[i] = (*root)->items[i + 1];
+  }
+  (*root)->n--;
+  merge_into(broot, *root);
+  *root = broot;
+  return MG_OK;
+}
+
+mg_status mg_ytree_load_string(mg_ytree *t, const char *text, const char *name, const char *dir,
+                               mg_diag *diag) {
+  mg_status st = mg_ytree_parse(t, text, strlen(text), name, diag);
+  if (st != MG_OK) return st;
+  st = resolve_extends(t, &t->root, dir, 0, diag);
+  if (st != MG_OK) mg_ytree_free(t);
+  return st;
+}
+
+mg_status mg_ytree_load(mg_ytree *t, const char *path, mg_diag *diag) {
+  size_t len;
+  char *text = read_file(path, &len);
+  if (!text) return mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot read: %s", strerror(errno));
+  char dir[1024];
+  dir_of(path, dir, sizeof dir);
+  mg_status st = mg_ytree_parse(t, text, len, path, diag);
+  free(text);
+  if (st != MG_OK) return st;
+  st = resolve_extends(t, &t->root, dir, 0, diag);
+  if (st != MG_OK) mg_ytree_free(t);
+  return st;
+}

@@ -1,0 +1,50 @@
+/* The model: a scene compiled into derived, immutable quantities (loads, stiffnesses, positions). */
+#ifndef MAGLEV_MODEL_H
+#define MAGLEV_MODEL_H
+
+#include "maglev/base.h"
+#include "maglev/scene.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- model: derived, immutable quantities of a scene ---- */
+
+/* One car end's suspension: a spring pair (vertical + lateral) at +-spring_y and a longitudinal
+ * link, between a point of the car and the bogie reference point below it. */
+typedef struct mg_car_end {
+  int bogie;            /* bogie index */
+  double x;             /* support position along the car, from its CG (forward +) [m] */
+  double kz, ky;        /* total vertical / lateral stiffness of the end (both springs) [N/m] */
+  double cz, cy;        /* total vertical / lateral damping of the end [N s/m] */
+  double kx, cx;        /* longitudinal link [N/m], [N s/m] */
+  double load;          /* static vertical load on the end [N] */
+} mg_car_end;
+
+typedef struct mg_model_car {
+  double mass;          /* [kg] */
+  double inertia[3];    /* principal moments about the CG (x, y, z) [kg m^2] */
+  double s_cg;          /* arc length of the CG at t = 0 [m] */
+  double cg_from_front; /* distance of the CG behind the front end [m] */
+  mg_car_end end[2];    /* front, rear */
+} mg_model_car;
+
+typedef struct mg_model {
+  mg_scene scene;       /* the validated scene this model was compiled from */
+  int ncar, nbogie;
+  mg_model_car car[MG_MAX_CARS];
+  double bogie_s[MG_MAX_CARS + 1]; /* arc length of each bogie at t = 0 [m] */
+  double bogie_load[MG_MAX_CARS + 1]; /* static vertical load each bogie carries, own weight included [N] */
+  int measured_car;     /* the middle car (index ncar/2): where the outputs are measured */
+} mg_model;
+
+/* Compiles a scene into a model (static loads, spring stiffnesses, positions). Returns NULL and
+ * fills diag on inconsistent input. */
+mg_model *mg_model_create(const mg_scene *scene, mg_diag *diag);
+void mg_model_destroy(mg_model *m); /* NULL is a no-op */
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,123 @@
+/* Scene files: the YAML description of a run, parsed and validated into an mg_scene value. */
+#ifndef MAGLEV_SCENE_H
+#define MAGLEV_SCENE_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "maglev/base.h"
+#include "maglev/beam.h"
+#include "maglev/em.h"
+#include "maglev/guideway.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MG_MAX_CARS 16
+#define MG_NAME_MAX 64
+#define MG_PATH_MAX 512
+
+typedef enum mg_levitation_kind { MG_LEV_LINEAR = 0, MG_LEV_CIRCUITS = 1 } mg_levitation_kind;
+typedef enum mg_stepper_kind { MG_STEP_QUICK = 0, MG_STEP_EXACT = 1 } mg_stepper_kind;
+
+/* Secondary suspension of one car: at each end two air springs at y = ±spring_y (vertical and
+ * lateral), vertical and lateral dampers, one longitudinal link at y = 0. The stiffness of each
+ * end is set from the car's static load share so that the car sinks level and its bounce and
+ * sway on the suspension sit at the given frequencies with the bogies held fixed. */
+typedef struct mg_suspension_def {
+  double bounce_hz;       /* vertical natural frequency of the car on its springs [Hz] */
+  double sway_hz;         /* lateral natural frequency [Hz] */
+  double damping_ratio_vertical; /* [-] */
+  double damping_ratio_lateral;  /* [-] */
+  double spring_y;        /* lateral position of the air springs [m] */
+  double link_stiffness;  /* longitudinal link stiffness per car end [N/m] */
+  double link_damping;    /* longitudinal link damping per car end [N s/m] */
+  double height;          /* car CG height above its support points (bogie reference) [m] */
+} mg_suspension_def;
+
+typedef struct mg_car_def {
+  char name[MG_NAME_MAX];
+  int line;               /* source line of the car's entry (for later diagnostics) */
+  int elastic;            /* 0 rigid, 1 elastic (37-node chain) */
+  double length;          /* [m] */
+  double mass;            /* rigid car mass [kg]; the elastic model's mass is used when
+                             mass_from_beam is set */
+  int mass_from_beam;     /* rigid variant takes the elastic model's mass and inertia */
+  double box[3];          /* inertia box (x, y, z) [m] */
+  double front_support;   /* front support point, from the car's front end [m] */
+  double rear_support;    /* rear support point, from the car's front end [m] */
+  mg_suspension_def suspension;
+  mg_beam_def beam;       /* elastic model; beam.length is set from `length` */
+} mg_car_def;
+
+typedef struct mg_bogie_def {
+  double mass;            /* [kg] */
+  double box[3];          /* inertia box [m] */
+  double magnet_x;        /* half distance between the front and rear magnet units [m] */
+  double magnet_y;        /* lateral position of the SC coil planes [m] */
+} mg_bogie_def;
+
+/* levitation: linear — each bogie on vertical and lateral spring-dampers toward the null line
+ * and the guideway centre, applied at its four magnet units (a quarter each). */
+typedef struct mg_linear_lev_def {
+  double kz, ky;          /* per bogie [N/m] */
+  double cz, cy;          /* per bogie [N s/m] */
+} mg_linear_lev_def;
+
+/* Support wheels: below lift-off speed the bogies rest on them (unilateral vertical contact). */
+typedef struct mg_wheel_def {
+  double sink;            /* SC coil sink at which the wheels touch [m] */
+  double stiffness;       /* per bogie [N/m] */
+  double damping;         /* per bogie [N s/m] */
+} mg_wheel_def;
+
+typedef struct mg_scene {
+  char path[MG_PATH_MAX];     /* file the scene was loaded from */
+  char name[MG_NAME_MAX];
+  char description[256];
+  uint64_t seed;
+  /* simulation */
+  double dt;                  /* time step [s] */
+  double duration;            /* recorded duration [s] */
+  double settle;              /* settling time before the recorded window [s] */
+  mg_stepper_kind stepper;
+  int iterations;             /* QuickStep iterations */
+  int output_every;           /* write every N steps */
+  int threads;                /* worker threads for the EM solver */
+  double max_offset;          /* a body further than this from its nominal track position stops the run [m] */
+  /* train */
+  double speed;               /* [m/s] (scene key speed_kmh) */
+  double start_s;             /* arc length of the lead car's front end at t = 0 [m] */
+  mg_levitation_kind levitation;
+  int ncar;
+  mg_car_def car[MG_MAX_CARS];
+  mg_bogie_def bogie;
+  mg_linear_lev_def linear;
+  mg_wheel_def wheels;
+  double speed_gain;          /* speed controller: thrust per (m/s) of speed error per bogie [N s/m] */
+  double gravity;             /* [m/s^2] */
+  /* guideway */
+  mg_guideway_def guideway;
+  /* electromagnetic solver (levitation: circuits) and the guideway's coil irregularities */
+  mg_em_def em;
+} mg_scene;
+
+/* Loads, merges (extends:) and validates a scene file. On bad input returns MG_ERR_INPUT (or
+ * MG_ERR_IO) and fills diag with file, line, column and a message naming the key. */
+mg_status mg_scene_load(const char *path, mg_scene *scene, mg_diag *diag);
+/* Parses a scene from a string; `name` is used as the file name in diagnostics and `dir` as the
+ * directory against which `extends:` paths resolve. */
+mg_status mg_scene_load_string(const char *text, const char *name, const char *dir, mg_scene *scene,
+                               mg_diag *diag);
+/* Writes the fully resolved scene (every key, defaults included) as YAML. */
+void mg_scene_write(FILE *f, const mg_scene *scene);
+/* Writes Markdown documentation of every scene key (type, default, range, unit, meaning). */
+void mg_scene_write_doc(FILE *f);
+/* A 64-bit FNV-1a hash of the resolved scene (as written by mg_scene_write). */
+uint64_t mg_scene_hash(const mg_scene *scene);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

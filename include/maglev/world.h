@@ -1,0 +1,76 @@
+/* Model and world: a scene compiles into an immutable model; a world (ODE bodies, suspension,
+ * levitation, circuit state) is built from a model and stepped. */
+#ifndef MAGLEV_WORLD_H
+#define MAGLEV_WORLD_H
+
+#include <ode/ode.h>
+#include <stdint.h>
+
+#include "maglev/base.h"
+#include "maglev/model.h"
+#include "maglev/scene.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- world ---- */
+
+typedef struct mg_world mg_world;
+
+typedef struct mg_world_opts {
+  int hold_bogies;      /* bogies follow the track kinematically (tests, modal analysis) */
+  int no_settle;        /* skip the settling phase (start from the computed static estimate) */
+} mg_world_opts;
+mg_world_opts mg_world_opts_default(void);
+
+/* Builds the ODE world, bodies, suspension and levitation of a model, seeds ODE's RNG from the
+ * scene and places the train at its static-equilibrium estimate. The model must outlive the
+ * world. Returns NULL (diag filled) on failure. */
+mg_world *mg_world_create(const mg_model *model, const mg_world_opts *opts, mg_diag *diag);
+void mg_world_destroy(mg_world *w); /* NULL is a no-op */
+
+/* Runs the settling phase (kinetic relaxation for scene.settle seconds) and resets the clock
+ * to 0. Returns MG_OK or MG_ERR_NUMERIC (mg_world_error says why). */
+mg_status mg_world_settle(mg_world *w);
+
+/* Advances one time step. Returns MG_OK, or MG_ERR_NUMERIC when a value went non-finite, a body
+ * left its allowed range or the EM solver reported a closing gap: mg_world_error names the time,
+ * body and value. */
+mg_status mg_world_step(mg_world *w);
+const char *mg_world_error(const mg_world *w);
+
+/* Measured quantities after the last step. Track-frame displacements are relative to the design
+ * position (bogie reference point on the null line, car CG `suspension.height` above it). */
+typedef struct mg_outputs {
+  double t;             /* simulated time [s] */
+  double acc_vertical;  /* middle car CG: specific force along the car's own up axis minus g [m/s^2] */
+  double acc_lateral;   /* along the car's own lateral (left) axis [m/s^2] */
+  double disp_vertical; /* CG vertical position in the track frame minus its design value [m] */
+  double disp_lateral;  /* CG lateral position in the track frame [m] */
+  double speed;         /* speed of the middle car along the track [m/s] */
+  int nbogie;
+  double bogie_heave[MG_MAX_CARS + 1]; /* bogie reference point z in the track frame [m] */
+  double bogie_sway[MG_MAX_CARS + 1];  /* bogie reference point y in the track frame [m] */
+  double bogie_force_z[MG_MAX_CARS + 1]; /* levitation force along the track's up axis [N] */
+  double bogie_force_y[MG_MAX_CARS + 1]; /* guidance force along the track's lateral axis [N] */
+} mg_outputs;
+const mg_outputs *mg_world_outputs(const mg_world *w);
+
+double mg_world_time(const mg_world *w);
+dWorldID mg_world_ode(const mg_world *w);
+/* Bodies: every ODE body of the train with a name ("car1", "bogie2", "car2.node18", ...). */
+int mg_world_body_count(const mg_world *w);
+dBodyID mg_world_body(const mg_world *w, int i);
+const char *mg_world_body_name(const mg_world *w, int i);
+/* Index of the body called `name`, or -1. */
+int mg_world_find_body(const mg_world *w, const char *name);
+/* The bogie bodies (nbogie) and the car bodies (for an elastic car: node 0). */
+dBodyID mg_world_bogie(const mg_world *w, int i);
+/* A 64-bit hash of every body's position, orientation and velocity (determinism tests). */
+uint64_t mg_world_state_hash(const mg_world *w);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

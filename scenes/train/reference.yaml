@@ -1,0 +1,49 @@
+# The reference train of SPEC §1: three car bodies on four articulated bogies,
+#   B1 -- car 1 (lead) -- B2 -- car 2 (middle) -- B3 -- car 3 (tail) -- B4
+# with the secondary suspension tuned to 1.2 Hz bounce and sway at 15 % damping.
+# Every other scene extends this file; it runs as it is (levitation: linear, straight guideway).
+name: reference
+description: reference three-car train on four articulated bogies, linear levitation, straight guideway
+seed: 1
+simulation:
+  dt: 0.0005
+  duration: 5.0
+  settle: 2.0
+  stepper: quickstep
+  iterations: 20
+train:
+  speed_kmh: 500
+  start_s: 200.0
+  levitation: linear
+  cars:
+    car1:
+      body: rigid
+      length: 28.0
+      mass: 20000
+      box: [28.0, 2.9, 3.1]
+      front_support: 7.0      # B1 sits 21.0 m ahead of the inner end (B2)
+      rear_support: 28.0
+    car2:
+      body: rigid
+      length: 24.3
+      mass_from_beam: true    # the rigid variant has the elastic model's mass and inertia
+      front_support: 0.0
+      rear_support: 24.3
+    car3:
+      body: rigid
+      length: 28.0
+      mass: 20000
+      box: [28.0, 2.9, 3.1]
+      front_support: 0.0
+      rear_support: 21.0
+  bogie:
+    mass: 5600
+    box: [4.8, 3.0, 1.0]
+  linear:
+    kz: 5.0e6
+    ky: 3.0e6
+    cz: 6.0e4
+    cy: 4.0e4
+guideway:
+  radius: 0
+  panel_length: 12.58
