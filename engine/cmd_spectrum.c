@@ -1,5 +1,7 @@
 /* `maglev spectrum RUN_DIR`: spectra, peaks and ride comfort of a run; spectrum.csv/.png, summary.json. */
+#define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
+#include <sys/stat.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -103,6 +105,12 @@ int mg_cmd_spectrum(int argc, char **argv) {
   }
   if (bad) {
     usage(stderr);
+    return 2;
+  }
+
+  struct stat sb;
+  if (stat(run_dir, &sb) != 0 || !S_ISDIR(sb.st_mode)) {
+    fprintf(stderr, "maglev spectrum: RUN_DIR '%s' is not a directory\n", run_dir);
     return 2;
   }
 

@@ -291,7 +291,7 @@ mg_status mg_analyze_series(const mg_analysis_def *def, double fs, const double 
     r->weighted_rms = mg_iso2631_rms(ax, psd, nb, out->df);
     r->sperling = mg_sperling_spectral(ax, psd, nb, out->df);
     r->comfort_db = mg_comfort_level_db(r->weighted_rms);
-    r->npeaks = mg_spectrum_peaks(psd, amp, nb, out->df, def->peak_fmin, r->peaks, def->n_peaks);
+    r->npeaks = mg_spectrum_peaks(psd, nb, out->df, def->peak_fmin, r->peaks, def->n_peaks);
   }
 done:
   free(buf);
@@ -337,16 +337,17 @@ mg_status mg_run_analyze(const char *run_dir, const mg_analysis_def *def, mg_ana
                      MG_WELCH_MIN_SEGMENT);
     goto done;
   }
-  /* Uniform sampling: every step within 0.1 % of the mean step (printed times are rounded). */
-  double dt = (t[csv.nrow - 1] - t[i0]) / (double)(n - 1);
-  if (!(dt > 0) || !isfinite(dt)) {
-    st = mg_diag_set(diag, MG_ERR_INPUT, path, csv.line[i0], 1, "column 't' does not increase");
+  /* Uniform sampling: every step within 1 % of the first one (printed times are rounded, so
+   * no tighter); the sample rate is then taken from the mean step. */
+  double dt = (t[csv.nrow - 1] - t[i0]) / (double)(n - 1), dt0 = t[i0 + 1] - t[i0];
+  if (!(dt0 > 0) || !isfinite(dt)) {
+    st = mg_diag_set(diag, MG_ERR_INPUT, path, csv.line[i0 + 1], 1, "column 't' does not increase");
     goto done;
   }
   for (size_t i = i0; i < csv.nrow; i++) {
-    if (i > i0 && !(fabs(t[i] - t[i - 1] - dt) <= 1e-3 * dt)) {
+    if (i > i0 && !(fabs(t[i] - t[i - 1] - dt0) <= 0.01 * dt0)) {
       st = mg_diag_set(diag, MG_ERR_INPUT, path, csv.line[i], 1,
-                       "non-uniform sampling: t step %.9g s, mean step %.9g s", t[i] - t[i - 1], dt);
+                       "non-uniform sampling: t step %.9g s, first step %.9g s", t[i] - t[i - 1], dt0);
       goto done;
     }
     const double *cols[4] = {av + i, al + i, dv + i, dl + i};

@@ -212,8 +212,8 @@ static double parabola(double a, double b, double c, double *vertex) {
 
 static double safe_log(double v) { return log(v > 1e-300 ? v : 1e-300); }
 
-int mg_spectrum_peaks(const double *psd, const double *amp, size_t nbins, double df, double fmin,
-                      mg_peak *out, int max_peaks) {
+int mg_spectrum_peaks(const double *psd, size_t nbins, double df, double fmin, mg_peak *out,
+                      int max_peaks) {
   int count = 0;
   if (max_peaks <= 0 || nbins < 3) return 0;
   for (size_t k = 1; k + 1 < nbins; k++) {
@@ -238,14 +238,12 @@ int mg_spectrum_peaks(const double *psd, const double *amp, size_t nbins, double
     double lv;
     double off = parabola(safe_log(psd[k - 1]), safe_log(psd[k]), safe_log(psd[k + 1]), &lv);
     p.frequency = ((double)k + off) * df;
-    if (amp) {
-      double av;
-      parabola(safe_log(amp[k - 1]), safe_log(amp[k]), safe_log(amp[k + 1]), &av);
-      p.amplitude = exp(av);
-      if (p.amplitude < amp[k]) p.amplitude = amp[k];
-    } else {
-      p.amplitude = 0;
-    }
+    /* Amplitude from the line's power: the window spreads a sine of amplitude a over a few bins
+     * whose PSD sums to a^2 / (2 df) (Parseval, any window); 5 bins hold > 99.9 % of it for
+     * Hann/Hamming wherever the line falls between bins. */
+    double pw = 0;
+    for (size_t j = k >= 2 ? k - 2 : 0; j <= k + 2 && j < nbins; j++) pw += psd[j];
+    p.amplitude = sqrt(2.0 * pw * df);
     /* Insert into the list sorted by descending prominence, keeping the top max_peaks. */
     int pos = count;
     while (pos > 0 && out[pos - 1].prominence < p.prominence) pos--;

@@ -178,7 +178,7 @@ static void default_segment(void) {
 }
 
 /* Two off-bin sines + noise: peaks found at the right frequencies (parabolic refinement within
- * 3 % of a bin) with the right amplitudes (window-corrected, within 2 %); a strong 0.2 Hz line
+ * 3 % of a bin) with the right amplitudes (from the line's power, within 0.5 %); a strong 0.2 Hz line
  * below fmin = 0.5 Hz is ignored. */
 static void peaks_two_sines(void) {
   enum { N = 60000 };
@@ -195,13 +195,13 @@ static void peaks_two_sines(void) {
   mg_welch_compute(w, x, N, psd, amp, NULL);
   double df = mg_welch_df(w);
   mg_peak pk[5];
-  int n = mg_spectrum_peaks(psd, amp, mg_welch_nbins(w), df, 0.5, pk, 5);
+  int n = mg_spectrum_peaks(psd, mg_welch_nbins(w), df, 0.5, pk, 5);
   CHECK(n >= 2, "found %d peaks", n);
   if (n >= 2) {
     CHECK_ABS(pk[0].frequency, f1, 0.03 * df, "peak 1 frequency");
     CHECK_ABS(pk[1].frequency, f2, 0.03 * df, "peak 2 frequency");
-    CHECK_REL(pk[0].amplitude, a1, 0.02, "peak 1 amplitude");
-    CHECK_REL(pk[1].amplitude, a2, 0.02, "peak 2 amplitude");
+    CHECK_REL(pk[0].amplitude, a1, 0.005, "peak 1 amplitude");
+    CHECK_REL(pk[1].amplitude, a2, 0.005, "peak 2 amplitude");
     CHECK(pk[0].prominence >= pk[1].prominence, "sorted by prominence");
   }
   for (int i = 0; i < n; i++) CHECK(pk[i].frequency >= 0.5 - df, "peak %g below fmin", pk[i].frequency);

@@ -82,8 +82,8 @@ static void analyze_synthetic_run(void) {
   if (v->npeaks >= 2) {
     CHECK_ABS(v->peaks[0].frequency, FV1, 0.05 * a.df, "vertical peak 1");
     CHECK_ABS(v->peaks[1].frequency, FV2, 0.05 * a.df, "vertical peak 2");
-    CHECK_REL(v->peaks[0].amplitude, AV1, 0.02, "vertical peak 1 amplitude");
-    CHECK_REL(v->peaks[1].amplitude, AV2, 0.02, "vertical peak 2 amplitude");
+    CHECK_REL(v->peaks[0].amplitude, AV1, 0.005, "vertical peak 1 amplitude");
+    CHECK_REL(v->peaks[1].amplitude, AV2, 0.005, "vertical peak 2 amplitude");
   }
   if (l->npeaks >= 1) CHECK_ABS(l->peaks[0].frequency, FL, 0.05 * a.df, "lateral peak");
   /* Comfort: weighted r.m.s. of the two lines (|W| at each), within 1 % (3-bin spread). */

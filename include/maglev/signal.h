@@ -85,17 +85,18 @@ mg_status mg_welch_compute(mg_welch *w, const double *x, size_t n, double *psd, 
 typedef struct mg_peak {
   double frequency;  /* [Hz], refined by a parabola through log PSD of the 3 bins around the max */
   double psd;        /* PSD of the local-maximum bin [x^2/Hz] */
-  double amplitude;  /* amplitude at the refined peak (parabola vertex, from the amplitude
-                        spectrum's log) [x] */
+  double amplitude;  /* amplitude of the line, sqrt(2 df sum P) over the 5 bins k-2..k+2 [x]:
+                        exact to < 0.1 % for a sine with Hann/Hamming wherever it falls between
+                        bins; up to 4 % low with the rectangular window */
   double prominence; /* PSD of the bin minus the higher of the two lowest points between it and
                         the nearest higher bin on each side (or the spectrum's end) [x^2/Hz] */
 } mg_peak;
 
 /* Finds local maxima of psd[0..nbins) (bin k at k*df) with frequency >= fmin [Hz], ranks them by
- * prominence and writes the top `max_peaks` into out[] sorted by descending prominence. amp
- * (may be NULL: amplitude then 0) is the matching amplitude spectrum. Returns the count. */
-int mg_spectrum_peaks(const double *psd, const double *amp, size_t nbins, double df, double fmin,
-                      mg_peak *out, int max_peaks);
+ * prominence and writes the top `max_peaks` into out[] sorted by descending prominence. Returns
+ * the count. */
+int mg_spectrum_peaks(const double *psd, size_t nbins, double df, double fmin, mg_peak *out,
+                      int max_peaks);
 
 /* ------------------------------------------------------------------------------------------
  * Ride comfort
@@ -208,7 +209,7 @@ mg_status mg_analyze_series(const mg_analysis_def *def, double fs, const double 
                             size_t n, mg_analysis *out, mg_spectrum *spec, mg_diag *diag);
 
 /* Analyses RUN_DIR/timeseries.csv (columns t, acc_vertical, acc_lateral, disp_vertical,
- * disp_lateral; others ignored; t uniform within 0.1 % of its mean step) and writes
+ * disp_lateral; others ignored; every t step within 1 % of the first) and writes
  * RUN_DIR/spectrum.csv (frequency_hz,vertical_psd,lateral_psd,vertical_amplitude,
  * lateral_amplitude). Returns MG_OK, MG_ERR_IO, MG_ERR_INPUT (with file:line), MG_ERR_NOMEM.
  * Does not plot (see mg_run_plot_spectrum) and does not touch summary.json. */
