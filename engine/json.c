@@ -11,6 +11,7 @@ void mg_json_init(mg_json *j, FILE *f, int step, int depth0) {
   memset(j, 0, sizeof *j);
   j->f = f;
   j->step = step;
+  j->digits = 12;
   j->depth = j->base = depth0 < 0 ? 0 : depth0;
   for (int i = 0; i < MG_JSON_MAX_DEPTH; i++) j->first[i] = 1;
 }
@@ -96,7 +97,7 @@ void mg_json_number(mg_json *j, double v) {
     j->nonfinite++;
     return;
   }
-  fprintf(j->f, "%.17g", v);
+  fprintf(j->f, "%.*g", j->digits, v);
 }
 
 void mg_json_int(mg_json *j, long long v) {

@@ -209,6 +209,7 @@ mg_analysis_def mg_analysis_def_default(void) {
   d.welch = mg_welch_def_default();
   d.n_peaks = 10;
   d.peak_fmin = 0.5;
+  d.peak_min_rel = 1e-10;
   d.t_start = 0.0;
   return d;
 }
@@ -291,7 +292,7 @@ mg_status mg_analyze_series(const mg_analysis_def *def, double fs, const double 
     r->weighted_rms = mg_iso2631_rms(ax, psd, nb, out->df);
     r->sperling = mg_sperling_spectral(ax, psd, nb, out->df);
     r->comfort_db = mg_comfort_level_db(r->weighted_rms);
-    r->npeaks = mg_spectrum_peaks(psd, nb, out->df, def->peak_fmin, r->peaks, def->n_peaks);
+    r->npeaks = mg_spectrum_peaks(psd, nb, out->df, def->peak_fmin, def->peak_min_rel, r->peaks, def->n_peaks);
   }
 done:
   free(buf);

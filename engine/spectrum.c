@@ -212,15 +212,19 @@ static double parabola(double a, double b, double c, double *vertex) {
 
 static double safe_log(double v) { return log(v > 1e-300 ? v : 1e-300); }
 
-int mg_spectrum_peaks(const double *psd, size_t nbins, double df, double fmin, mg_peak *out,
-                      int max_peaks) {
+int mg_spectrum_peaks(const double *psd, size_t nbins, double df, double fmin, double min_rel,
+                      mg_peak *out, int max_peaks) {
   int count = 0;
   if (max_peaks <= 0 || nbins < 3) return 0;
+  double pmax = 0;
+  for (size_t k = 0; k < nbins; k++)
+    if ((double)k * df >= fmin && psd[k] > pmax) pmax = psd[k];
+  const double floor_ = min_rel * pmax;
   for (size_t k = 1; k + 1 < nbins; k++) {
     /* A local maximum: higher than the left neighbour, not lower than the right (plateaus
      * count once, at their left end). */
     if (!(psd[k] > psd[k - 1] && psd[k] >= psd[k + 1])) continue;
-    if ((double)k * df < fmin) continue;
+    if ((double)k * df < fmin || psd[k] < floor_) continue;
     /* Prominence: walk each way to the nearest strictly higher bin, noting the minimum. */
     double minl = psd[k], minr = psd[k];
     for (size_t j = k; j-- > 0;) {

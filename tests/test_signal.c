@@ -150,6 +150,7 @@ static void parseval_hann_default(void) {
   mg_welch_def d = mg_welch_def_default();
   d.segment = 1024;
   mg_welch *w = mg_welch_create(&d, N, 1000.0, NULL);
+  MG_ASSERT(mg_welch_nbins(w) <= sizeof psd / sizeof psd[0], "test buffer too small");
   CHECK(mg_welch_compute(w, x, N, psd, NULL, NULL) == MG_OK, "compute");
   double sum = 0;
   for (size_t k = 0; k < mg_welch_nbins(w); k++) sum += psd[k] * mg_welch_df(w);
@@ -192,10 +193,11 @@ static void peaks_two_sines(void) {
   }
   mg_welch_def d = mg_welch_def_default();
   mg_welch *w = mg_welch_create(&d, N, fs, NULL);
+  MG_ASSERT(mg_welch_nbins(w) <= sizeof psd / sizeof psd[0], "test buffer too small");
   mg_welch_compute(w, x, N, psd, amp, NULL);
   double df = mg_welch_df(w);
   mg_peak pk[5];
-  int n = mg_spectrum_peaks(psd, mg_welch_nbins(w), df, 0.5, pk, 5);
+  int n = mg_spectrum_peaks(psd, mg_welch_nbins(w), df, 0.5, 0.0, pk, 5);
   CHECK(n >= 2, "found %d peaks", n);
   if (n >= 2) {
     CHECK_ABS(pk[0].frequency, f1, 0.03 * df, "peak 1 frequency");
@@ -247,13 +249,14 @@ static void iso_weighting_independent(void) {
  * the window spreads the line over 3 bins where |W| varies a little). */
 static void weighted_rms_sine(void) {
   enum { N = 40000 };
-  static double x[N], psd[2049];
+  static double x[N], psd[4097];
   const double fs = 400;
   for (int ax = 0; ax < 2; ax++) {
     double f = ax == 0 ? 6.31 : 1.0, a = 0.2;
     for (int i = 0; i < N; i++) x[i] = a * sin(TWO_PI * f * i / fs);
     mg_welch_def d = mg_welch_def_default();
     mg_welch *w = mg_welch_create(&d, N, fs, NULL);
+    MG_ASSERT(mg_welch_nbins(w) <= sizeof psd / sizeof psd[0], "test buffer too small");
     mg_welch_compute(w, x, N, psd, NULL, NULL);
     double aw = mg_iso2631_rms((mg_axis)ax, psd, mg_welch_nbins(w), mg_welch_df(w));
     CHECK_REL(aw, mg_iso2631_weight((mg_axis)ax, f) * a / sqrt(2.0), 0.005, ax ? "Wd rms" : "Wk rms");
@@ -280,6 +283,7 @@ static void sperling_check_values(void) {
   for (int i = 0; i < N; i++) x[i] = 0.1 * sin(TWO_PI * 5.0 * i / 300.0);
   mg_welch_def d = mg_welch_def_default();
   mg_welch *w = mg_welch_create(&d, N, 300.0, NULL);
+  MG_ASSERT(mg_welch_nbins(w) <= sizeof p / sizeof p[0], "test buffer too small");
   mg_welch_compute(w, x, N, p, NULL, NULL);
   CHECK_ABS(mg_sperling_spectral(MG_AXIS_VERTICAL, p, mg_welch_nbins(w), mg_welch_df(w)), 1.875,
             1.5e-3, "spectral, Welch");

@@ -86,6 +86,8 @@ static void analyze_synthetic_run(void) {
     CHECK_REL(v->peaks[1].amplitude, AV2, 0.005, "vertical peak 2 amplitude");
   }
   if (l->npeaks >= 1) CHECK_ABS(l->peaks[0].frequency, FL, 0.05 * a.df, "lateral peak");
+  /* A clean synthetic spectrum: only the true lines, no round-off ripples (peak_min_rel). */
+  CHECK(v->npeaks == 2 && l->npeaks == 1, "only the lines: %d vertical, %d lateral", v->npeaks, l->npeaks);
   /* Comfort: weighted r.m.s. of the two lines (|W| at each), within 1 % (3-bin spread). */
   double wk = sqrt(pow(mg_iso2631_weight(MG_AXIS_VERTICAL, FV1) * AV1, 2) / 2 +
                    pow(mg_iso2631_weight(MG_AXIS_VERTICAL, FV2) * AV2, 2) / 2);

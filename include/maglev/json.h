@@ -27,6 +27,7 @@ typedef struct mg_json {
   int after_key; /* 1 right after mg_json_key: the next value follows on the same line */
   int first[MG_JSON_MAX_DEPTH]; /* 1 until the first member/element at that level */
   int nonfinite; /* count of non-finite numbers written (as null) */
+  int digits;    /* significant digits of numbers; 12 after mg_json_init (17 round-trips) */
 } mg_json;
 
 /* Starts a writer on f with `step` spaces per level. depth0 > 0 writes members into an object
@@ -39,8 +40,8 @@ void mg_json_array_begin(mg_json *j);
 void mg_json_array_end(mg_json *j);
 void mg_json_key(mg_json *j, const char *key); /* member name; the value call follows */
 void mg_json_string(mg_json *j, const char *s); /* escaped ("\"", "\\", control chars) */
-/* Writes v with 17 significant digits (round-trips exactly); a non-finite v is written as null
- * and counted in j->nonfinite. */
+/* Writes v with j->digits significant digits (%.*g); a non-finite v is written as null and
+ * counted in j->nonfinite. */
 void mg_json_number(mg_json *j, double v);
 void mg_json_int(mg_json *j, long long v);
 void mg_json_bool(mg_json *j, int v);

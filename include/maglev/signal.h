@@ -92,11 +92,12 @@ typedef struct mg_peak {
                         the nearest higher bin on each side (or the spectrum's end) [x^2/Hz] */
 } mg_peak;
 
-/* Finds local maxima of psd[0..nbins) (bin k at k*df) with frequency >= fmin [Hz], ranks them by
- * prominence and writes the top `max_peaks` into out[] sorted by descending prominence. Returns
- * the count. */
-int mg_spectrum_peaks(const double *psd, size_t nbins, double df, double fmin, mg_peak *out,
-                      int max_peaks);
+/* Finds local maxima of psd[0..nbins) (bin k at k*df) with frequency >= fmin [Hz] and PSD >=
+ * min_rel times the largest PSD at f >= fmin (so round-off ripples of a clean spectrum are not
+ * reported; 0 keeps all), ranks them by prominence and writes the top `max_peaks` into out[]
+ * sorted by descending prominence. Returns the count. */
+int mg_spectrum_peaks(const double *psd, size_t nbins, double df, double fmin, double min_rel,
+                      mg_peak *out, int max_peaks);
 
 /* ------------------------------------------------------------------------------------------
  * Ride comfort
@@ -163,6 +164,8 @@ typedef struct mg_analysis_def {
   mg_welch_def welch; /* spectrum settings (mg_welch_def_default()) */
   int n_peaks;        /* peaks kept per axis, 0..MG_ANALYSIS_MAX_PEAKS; default 10 */
   double peak_fmin;   /* peaks below this frequency are ignored [Hz]; default 0.5 */
+  double peak_min_rel; /* peaks with PSD below this fraction of the largest PSD (at f >= fmin)
+                          are ignored; default 1e-10 (double round-off lies near 1e-25) */
   double t_start;     /* samples with t < t_start are ignored (transient) [s]; default 0 */
 } mg_analysis_def;
 
