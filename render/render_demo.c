@@ -1,10 +1,12 @@
 /* Renders a sample scene (guideway, four bogies, the elastic middle car between two rigid cars) to PNG. */
+#define _POSIX_C_SOURCE 200809L
 #include "maglev/render.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -128,6 +130,17 @@ int main(int argc, char **argv) {
   mg_diag diag = {0};
   char msg[1600];
   mg_renderer *r = mg_renderer_create(w, h, &diag);
+  /* Optional 5th argument: render the frame N more times and print the time per frame. */
+  const int bench = argc > 5 ? atoi(argv[5]) : 0;
+  if (r && bench > 0) {
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (int i = 0; i < bench; i++) mg_render(r, &scene, &cam, &diag);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    printf("%d x %d, %d boxes, 1 tube of %d nodes, guideway %.0f m: %.1f ms per frame\n", w, h, nb,
+           NNODE, gw.s_to - gw.s_from,
+           1e3 * ((t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec)) / bench);
+  }
   if (!r || mg_render(r, &scene, &cam, &diag) != MG_OK ||
       mg_png_write(out, mg_renderer_pixels(r), w, h, &diag) != MG_OK) {
     fprintf(stderr, "render_demo: %s\n", mg_diag_format(&diag, msg, sizeof msg));
