@@ -1,1 +1,3 @@
 # examples/: small programs that use maglev's pieces as ODE plugins, without scene files.
+add_executable(beam_bare beam_bare.c)
+target_link_libraries(beam_bare PRIVATE mg_bodies)
