@@ -5,6 +5,7 @@
 #include "maglev/beam.h"
 #include "maglev/em.h"
 #include "maglev/guideway.h"
+#include "maglev/json.h"
 #include "maglev/model.h"
 #include "maglev/run.h"
 #include "maglev/scene.h"
