@@ -85,7 +85,7 @@ static TABLE_INIT(beam_table, "beam", "elastic car body: a Timoshenko beam as a 
 static const mg_schema_row car_rows[] = {
     E(mg_car_def, "body", elastic, 0, body_words, "rigid: one ODE body; elastic: the 37-node chain"),
     D(mg_car_def, "length", length, 0, 0, 100, MG_F_REQUIRED | MG_F_MIN_EXCL, "m", "car body length"),
-    D(mg_car_def, "mass", mass, 0, 0, INF, MG_F_MIN_EXCL, "kg",
+    D(mg_car_def, "mass", mass, 0, 0, INF, 0, "kg",
       "mass of the rigid car body (ignored when mass_from_beam is true or the body is elastic)"),
     B(mg_car_def, "mass_from_beam", mass_from_beam, 0,
       "the rigid body takes the elastic model's mass and inertia (rigid-vs-elastic comparisons)"),
@@ -153,7 +153,7 @@ static const mg_schema_row sim_rows[] = {
     I(mg_scene, "output_every", output_every, 1, 1, 1000000, 0, "write outputs every N steps"),
     I(mg_scene, "threads", threads, 1, 1, 64, 0, "worker threads"),
     D(mg_scene, "max_offset", max_offset, 0.5, 0, 100, MG_F_MIN_EXCL, "m",
-      "a body this far from its nominal track position stops the run (divergence)"),
+      "a body this far from its initial (static-equilibrium estimate) track position stops the run (divergence)"),
     D(mg_scene, "gravity", gravity, 9.80665, 0, 100, 0, "m/s^2", "gravitational acceleration"),
 };
 static TABLE(sim_table, "simulation", "time stepping", sim_rows);
@@ -193,7 +193,7 @@ static const mg_schema_row root_rows[] = {
     {.key = "seed", .type = MG_T_U64, .offset = offsetof(mg_scene, seed), .def = 1, .min = 0,
      .max = 1.8e19, .unit = "", .doc = "seed of every random quantity (irregularities, solver ordering)"},
     {.key = "simulation", .type = MG_T_SECTION, .offset = 0, .sub = &sim_table, .unit = "", .doc = "time stepping and run length"},
-    {.key = "train", .type = MG_T_SECTION, .offset = 0, .sub = &train_table, .unit = "", .doc = "the train"},
+    {.key = "train", .type = MG_T_SECTION, .offset = 0, .sub = &train_table, .flags = MG_F_REQUIRED, .unit = "", .doc = "the train"},
     S(mg_scene, "guideway", guideway, guideway_table, "the guideway"),
     S(mg_scene, "em", em, em_table, "electromagnetic solver"),
 };

@@ -23,6 +23,7 @@ struct mg_world {
   double t;                  /* simulated time [s] (negative during settling) */
   long steps;
   int settling;
+  double *nominal_z;         /* each body's track-frame height at creation (static estimate) [m] */
   double prev_vel[3];        /* measured body velocity at the previous step (accelerations) */
   int have_prev;
   mg_outputs out;
@@ -80,6 +81,12 @@ mg_world *mg_world_create(const mg_model *m, const mg_world_opts *opts, mg_diag 
     w->em_out = calloc((size_t)m->nbogie, sizeof *w->em_out);
   }
   w->out.nbogie = m->nbogie;
+  const int nbody = mg_train_body_count(w->train);
+  w->nominal_z = calloc((size_t)nbody, sizeof *w->nominal_z);
+  for (int i = 0; i < nbody; i++) {
+    double s, y;
+    mg_guideway_project(&w->gw, dBodyGetPosition(mg_train_body(w->train, i)), &s, &y, &w->nominal_z[i]);
+  }
   return w;
 }
 
@@ -88,6 +95,7 @@ void mg_world_destroy(mg_world *w) {
   mg_em_destroy(w->em);
   free(w->em_state);
   free(w->em_out);
+  free(w->nominal_z);
   mg_train_destroy(w->train);
   if (w->ode) dWorldDestroy(w->ode);
   free(w);
@@ -215,7 +223,7 @@ static void relax_velocities(mg_world *w) {
 static void move_held_bogies(mg_world *w) {
   for (int b = 0; b < w->model->nbogie; b++) {
     dBodyID body = mg_train_bogie(w->train, b);
-    double s = w->model->bogie_s[b] + w->model->scene.speed * (w->t + w->model->scene.dt);
+    double s = w->model->bogie_s[b] + w->model->scene.speed * (w->steps + 1) * w->model->scene.dt;
     double r[3], t[3], n[3], u[3];
     mg_guideway_frame(&w->gw, s, r, t, n, u);
     /* Held bogies sit on the null line: the velocity that reaches the target in one step. */
@@ -241,10 +249,10 @@ static mg_status check_bodies(mg_world *w) {
       }
     double s, y, z;
     mg_guideway_project(&w->gw, p, &s, &y, &z);
-    const double zoff = i < w->model->nbogie ? z : z - sc->car[0].suspension.height;
+    const double zoff = z - w->nominal_z[i];
     if (fabs(y) > sc->max_offset || fabs(zoff) > sc->max_offset) {
       snprintf(w->error, sizeof w->error,
-               "t = %.6f s: body %s: %s offset %.4g m from its nominal track position exceeds "
+               "t = %.6f s: body %s: %s offset %.4g m from its initial track position exceeds "
                "simulation.max_offset = %g m (the run diverged)",
                w->t, mg_train_body_name(w->train, i), fabs(y) > sc->max_offset ? "lateral" : "vertical",
                fabs(y) > sc->max_offset ? y : zoff, sc->max_offset);

@@ -70,7 +70,8 @@ static void wrong_type(void) {
 }
 
 static void out_of_range(void) {
-  expect_error(BASE "train:\n  speed_kmh: -5\n", 9, "train.speed_kmh must be at least 0 and at most 1000 km/h, got -5");
+  expect_error("train:\n  speed_kmh: -5\n  cars:\n    a: {length: 20, mass: 1, rear_support: 20}\n", 2,
+               "train.speed_kmh must be at least 0 and at most 1000 km/h, got -5");
   expect_error(BASE "simulation:\n  dt: 0\n", 9, "simulation.dt must be greater than 0");
 }
 

@@ -1,0 +1,180 @@
+/* The rigid articulated train: static deflection and bounce frequency of each car on its air
+ * springs against m g / k and sqrt(k/m)/2pi, golden determinism, clean failure of a diverging run. */
+#define _POSIX_C_SOURCE 200809L
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "maglev/maglev.h"
+#include "mgtest.h"
+
+static const char *src_dir(void) {
+  const char *d = getenv("MG_SOURCE_DIR");
+  return d ? d : ".";
+}
+
+static void load_text(const char *text, mg_scene *s) {
+  mg_diag d = {0};
+  mg_status st = mg_scene_load_string(text, "inline.yaml", src_dir(), s, &d);
+  CHECK(st == MG_OK, "scene: %s (line %d)", d.message, d.line);
+}
+
+/* Vertical position of a body in the track frame (straight guideway: world z). */
+static double body_z(const mg_world *w, const char *name) {
+  int i = mg_world_find_body(w, name);
+  CHECK(i >= 0, "no body %s", name);
+  return i >= 0 ? dBodyGetPosition(mg_world_body(w, i))[2] : 0;
+}
+
+/* With the bogies held on the null line, each car settles at its design height minus
+ * m g / K, K the total vertical stiffness of its four air springs (from the model). */
+static void static_deflection(void) {
+  static mg_scene s;
+  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 3.0\n", &s);
+  mg_diag d = {0};
+  mg_model *m = mg_model_create(&s, &d);
+  mg_world_opts o = mg_world_opts_default();
+  o.hold_bogies = 1;
+  mg_world *w = mg_world_create(m, &o, &d);
+  CHECK(w != NULL, "world: %s", d.message);
+  if (!w) return;
+  /* Start away from equilibrium: the settle must find it. */
+  for (int c = 0; c < 3; c++) {
+    char name[16];
+    snprintf(name, sizeof name, "car%d", c + 1);
+    dBodyID b = mg_world_body(w, mg_world_find_body(w, name));
+    const dReal *p = dBodyGetPosition(b);
+    dBodySetPosition(b, p[0], p[1], p[2] + 0.05);
+  }
+  CHECK(mg_world_settle(w) == MG_OK, "settle: %s", mg_world_error(w));
+  for (int c = 0; c < 3; c++) {
+    char name[16];
+    snprintf(name, sizeof name, "car%d", c + 1);
+    const double K = m->car[c].end[0].kz + m->car[c].end[1].kz;
+    const double want = m->car[c].mass * s.gravity / K;
+    const double got = s.car[c].suspension.height - body_z(w, name);
+    CHECK_REL(got, want, 0.005, name);
+  }
+  mg_world_destroy(w);
+  mg_model_destroy(m);
+}
+
+/* Free bounce vibration with the bogies held and the dampers off: the period, from the zero
+ * crossings of the CG's vertical motion, matches sqrt(K/m)/2pi. */
+static void bounce_frequency(void) {
+  static mg_scene s;
+  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n"
+            "train:\n  cars:\n"
+            "    car1: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0}}\n"
+            "    car2: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0}}\n"
+            "    car3: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0}}\n",
+            &s);
+  mg_diag d = {0};
+  mg_model *m = mg_model_create(&s, &d);
+  mg_world_opts o = mg_world_opts_default();
+  o.hold_bogies = 1;
+  mg_world *w = mg_world_create(m, &o, &d);
+  CHECK(w != NULL, "world: %s", d.message);
+  if (!w) return;
+  const char *names[3] = {"car1", "car2", "car3"};
+  double z0[3];
+  for (int c = 0; c < 3; c++) {
+    dBodyID b = mg_world_body(w, mg_world_find_body(w, names[c]));
+    z0[c] = dBodyGetPosition(b)[2];  /* created at the static deflection */
+    const dReal *v = dBodyGetLinearVel(b);
+    dBodySetLinearVel(b, v[0], v[1], 0.02);
+  }
+  double prev[3] = {0, 0, 0}, first[3] = {-1, -1, -1}, last[3] = {0, 0, 0};
+  int crossings[3] = {0, 0, 0};
+  const int nsteps = (int)(6.0 / s.dt);
+  for (int i = 0; i < nsteps; i++) {
+    CHECK(mg_world_step(w) == MG_OK, "step: %s", mg_world_error(w));
+    const double t = mg_world_time(w);
+    for (int c = 0; c < 3; c++) {
+      const double z = body_z(w, names[c]) - z0[c];
+      if (i > 0 && prev[c] < 0 && z >= 0) { /* upward zero crossing, linear interpolation */
+        const double tc = t - s.dt * z / (z - prev[c]);
+        if (first[c] < 0) first[c] = tc;
+        last[c] = tc;
+        crossings[c]++;
+      }
+      prev[c] = z;
+    }
+  }
+  for (int c = 0; c < 3; c++) {
+    const double K = m->car[c].end[0].kz + m->car[c].end[1].kz;
+    const double want = sqrt(K / m->car[c].mass) / (2 * M_PI);
+    CHECK(crossings[c] >= 5, "%s: only %d crossings", names[c], crossings[c]);
+    const double got = (crossings[c] - 1) / (last[c] - first[c]);
+    CHECK_REL(got, want, 0.01, names[c]);
+    printf("  %s bounce %.4f Hz (analytic %.4f Hz)\n", names[c], got, want);
+  }
+  mg_world_destroy(w);
+  mg_model_destroy(m);
+}
+
+/* Golden determinism: the state hash after 2000 steps is the same in two worlds of one process
+ * and equals the value stored in tests/golden/determinism.txt (regenerate: see that file). */
+static void determinism(void) {
+  static mg_scene s;
+  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0.2\n", &s);
+  uint64_t h[2];
+  for (int k = 0; k < 2; k++) {
+    mg_diag d = {0};
+    mg_model *m = mg_model_create(&s, &d);
+    mg_world *w = mg_world_create(m, NULL, &d);
+    CHECK(mg_world_settle(w) == MG_OK, "settle");
+    for (int i = 0; i < 2000; i++) mg_world_step(w);
+    h[k] = mg_world_state_hash(w);
+    mg_world_destroy(w);
+    mg_model_destroy(m);
+  }
+  CHECK(h[0] == h[1], "two runs differ: %016llx vs %016llx", (unsigned long long)h[0], (unsigned long long)h[1]);
+  char path[1024];
+  snprintf(path, sizeof path, "%s/tests/golden/determinism.txt", src_dir());
+  FILE *f = fopen(path, "r");
+  CHECK(f != NULL, "no %s", path);
+  if (!f) return;
+  char line[256];
+  unsigned long long golden = 0;
+  while (fgets(line, sizeof line, f))
+    if (line[0] != '#' && sscanf(line, "%llx", &golden) == 1) break;
+  fclose(f);
+  printf("  state hash %016llx\n", (unsigned long long)h[0]);
+  CHECK(h[0] == golden, "state hash %016llx differs from the golden %016llx", (unsigned long long)h[0], golden);
+}
+
+/* A run that diverges stops with a message naming time, body and value, and keeps its files. */
+static void divergence_stops_cleanly(void) {
+  static mg_scene s;
+  /* Guidance far too weak for an uncanted 8000 m curve at 500 km/h: the train drifts outwards
+   * (its equilibrium would be about 0.45 m out) past max_offset. */
+  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n  duration: 3\n"
+            "  max_offset: 0.2\ntrain:\n  linear: {ky: 1.0e5}\nguideway: {radius: 8000}\n",
+            &s);
+  const char *dir = "build-test-out/diverge";
+  mg_run_opts o = mg_run_opts_default();
+  o.out_dir = dir;
+  o.analyze = 0;
+  mg_run_result r;
+  mg_diag d = {0};
+  mg_status st = mg_run(&s, &o, &r, &d);
+  CHECK(st == MG_ERR_NUMERIC, "status %d", st);
+  CHECK_STR_CONTAINS(d.message, "t = ");
+  CHECK_STR_CONTAINS(d.message, "s: body ");
+  CHECK_STR_CONTAINS(d.message, "lateral offset");
+  CHECK_STR_CONTAINS(d.message, "exceeds simulation.max_offset");
+  CHECK(r.failed == 1 && r.sim_time > 0.05, "sim time %g", r.sim_time);
+  char path[512];
+  snprintf(path, sizeof path, "%s/timeseries.csv", dir);
+  struct stat sb;
+  CHECK(stat(path, &sb) == 0 && sb.st_size > 1000, "timeseries.csv kept");
+  snprintf(path, sizeof path, "%s/summary.json", dir);
+  char status[64] = "";
+  mg_json_file_get_string(path, "status", status, sizeof status, NULL);
+  CHECK(!strcmp(status, "failed"), "summary status '%s'", status);
+}
+
+MGT_MAIN(MGT_CASE(static_deflection), MGT_CASE(bounce_frequency), MGT_CASE(determinism),
+         MGT_CASE(divergence_stops_cleanly))
