@@ -374,3 +374,8 @@ uint64_t mg_world_state_hash(const mg_world *w) {
   }
   return h;
 }
+
+struct mg_train *mg_world_train(const mg_world *w) { return w->train; }
+struct mg_em *mg_world_em(const mg_world *w) { return w->em; }
+const mg_model *mg_world_model(const mg_world *w) { return w->model; }
+const mg_guideway *mg_world_guideway(const mg_world *w) { return &w->gw; }

@@ -67,6 +67,13 @@ const char *mg_world_body_name(const mg_world *w, int i);
 int mg_world_find_body(const mg_world *w, const char *name);
 /* The bogie bodies (nbogie) and the car bodies (for an elastic car: node 0). */
 dBodyID mg_world_bogie(const mg_world *w, int i);
+/* The train's bodies and suspension (the world owns it). */
+struct mg_train *mg_world_train(const mg_world *w);
+/* The EM solver of a `levitation: circuits` world (NULL for linear levitation). */
+struct mg_em *mg_world_em(const mg_world *w);
+/* The model the world was built from and its guideway alignment. */
+const mg_model *mg_world_model(const mg_world *w);
+const mg_guideway *mg_world_guideway(const mg_world *w);
 /* A 64-bit hash of every body's position, orientation and velocity (determinism tests). */
 uint64_t mg_world_state_hash(const mg_world *w);
 
