@@ -18,6 +18,7 @@ int mg_cmd_show(int argc, char **argv);
 int mg_cmd_scene_doc(int argc, char **argv);
 int mg_cmd_spectrum(int argc, char **argv);
 int mg_cmd_compare(int argc, char **argv);
+int mg_cmd_emcurve(int argc, char **argv);
 
 /* Option parsing helpers: return 1 when argv[*i] is `name` and take its value (moving *i);
  * print "maglev CMD: NAME needs a value" and set *bad when the value is missing. */

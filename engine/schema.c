@@ -36,6 +36,7 @@ static const char *const stepper_words[] = {"quickstep", "step", NULL};
 static const char *const lev_words[] = {"linear", "circuits", NULL};
 static const char *const body_words[] = {"rigid", "elastic", NULL};
 static const char *const side_words[] = {"right", "left", NULL};
+static const char *const em_circuit_words[] = {"cross", "separate", NULL};
 
 /* ---- train.cars.<name>.suspension ---- */
 static const mg_schema_row suspension_rows[] = {
@@ -174,6 +175,38 @@ static TABLE_INIT(guideway_table, "guideway", "the guideway alignment and panels
 /* ---- em: the electromagnetic solver (levitation: circuits) and the coil irregularities ---- */
 static const mg_schema_row em_rows[] = {
     D(mg_em_def, "sc_mmf", sc_mmf, 700e3, 0, INF, MG_F_MIN_EXCL, "A", "magnetomotive force of each SC coil"),
+    I(mg_em_def, "sc_per_side", sc_per_side, 4, 1, 16, 0, "SC coils per bogie side, polarity alternating along x"),
+    D(mg_em_def, "sc_length", sc_length, 1.07, 0, 10, MG_F_MIN_EXCL, "m", "SC racetrack filament length along x"),
+    D(mg_em_def, "sc_height", sc_height, 0.50, 0, 10, MG_F_MIN_EXCL, "m", "SC filament height along z"),
+    D(mg_em_def, "sc_pitch", sc_pitch, 1.35, 0, 10, MG_F_MIN_EXCL, "m", "pole pitch of the SC coils"),
+    D(mg_em_def, "sc_y", sc_y, 1.40, 0, 10, MG_F_MIN_EXCL, "m", "lateral position of the SC coil planes (+-) in the bogie frame; gap = guideway.wall_y - sc_y"),
+    I(mg_em_def, "sc_lr_polarity", sc_lr_polarity, 1, -1, 1, 0, "+1: left and right SC coils at the same x carry the same current sense seen from +y; -1: opposite (the cable wiring follows)"),
+    B(mg_em_def, "sc_flux_conserving", sc_flux_conserving, 0, "flux-conserving SC coils instead of constant current"),
+    D(mg_em_def, "sc_inductance", sc_inductance, 1.3e-6, 0, INF, MG_F_MIN_EXCL, "H", "SC coil self-inductance (single-turn equivalent) for sc_flux_conserving"),
+    I(mg_em_def, "lev_per_panel", lev_per_panel, 28, 1, 1000, 0, "figure-eight coils per panel and wall"),
+    D(mg_em_def, "lev_pitch", lev_pitch, 0.449, 0, 10, MG_F_MIN_EXCL, "m", "figure-eight coil pitch"),
+    D(mg_em_def, "lev_length", lev_length, 0.35, 0, 10, MG_F_MIN_EXCL, "m", "length of each figure-eight loop along x"),
+    D(mg_em_def, "lev_height", lev_height, 0.34, 0, 10, MG_F_MIN_EXCL, "m", "height of each loop along z"),
+    D(mg_em_def, "lev_offset", lev_offset, 0.175, 0, 10, MG_F_MIN_EXCL, "m", "loop centres above and below the null line"),
+    D(mg_em_def, "lev_loop_inductance", lev_loop_inductance, 0.7207e-6, 0, INF, MG_F_MIN_EXCL, "H", "self-inductance of one loop"),
+    D(mg_em_def, "lev_loop_mutual", lev_loop_mutual, 0.1422e-6, 0, INF, 0, "H", "magnitude of the mutual inductance of the two loops of a figure-eight"),
+    D(mg_em_def, "lev_resistance", lev_resistance, 57.52e-6, 0, INF, MG_F_MIN_EXCL, "ohm", "resistance of one figure-eight (both loops)"),
+    D(mg_em_def, "cable_resistance", cable_resistance, 0.2, 0, INF, MG_F_MIN_EXCL, "", "cross-connection cable resistance as a fraction of lev_resistance"),
+    E(mg_em_def, "circuit", circuit, 0, em_circuit_words, "cross: null-flux cross-connection (levitation + guidance meshes); separate: each figure-eight closed on itself"),
+    B(mg_em_def, "lsm_on", lsm_on, 1, "drive the LSM propulsion coils (three-phase current sources synchronous with each bogie)"),
+    I(mg_em_def, "lsm_per_panel", lsm_per_panel, 14, 1, 1000, 0, "LSM coils per panel and wall"),
+    D(mg_em_def, "lsm_pitch", lsm_pitch, 0.9, 0, 10, MG_F_MIN_EXCL, "m", "LSM coil pitch (three consecutive coils are phases a, b, c)"),
+    D(mg_em_def, "lsm_length", lsm_length, 0.80, 0, 10, MG_F_MIN_EXCL, "m", "LSM coil length along x"),
+    D(mg_em_def, "lsm_height", lsm_height, 0.60, 0, 10, MG_F_MIN_EXCL, "m", "LSM coil height along z, centred on the null line"),
+    D(mg_em_def, "lsm_gap", lsm_gap, 0.20, 0, 10, MG_F_MIN_EXCL, "m", "LSM coil plane behind the levitation-coil plane"),
+    D(mg_em_def, "lsm_load_angle", lsm_load_angle, 1.5707963267948966, -3.2, 3.2, 0, "rad", "load angle between the SC field and the LSM current wave"),
+    {.key = "lsm_speed_kmh", .type = MG_T_SPEED, .offset = offsetof(mg_em_def, lsm_speed), .def = 500, .min = 0,
+     .max = 1000, .unit = "km/h", .doc = "set speed of the LSM speed controller"},
+    D(mg_em_def, "lsm_kp", lsm_kp, 2e5, 0, INF, 0, "N s/m", "speed controller: thrust per speed error, on top of the drag feedforward"),
+    D(mg_em_def, "lsm_ki", lsm_ki, 1e5, 0, INF, 0, "N/m", "speed controller: integral gain"),
+    D(mg_em_def, "lsm_current_max", lsm_current_max, 1e6, 0, INF, MG_F_MIN_EXCL, "A", "limit of the LSM current amplitude"),
+    D(mg_em_def, "lsm_current", lsm_current, 0, 0, INF, 0, "A", "fixed LSM current amplitude; 0 = from the speed controller"),
+    D(mg_em_def, "window", window, 2.5, 0, 100, MG_F_MIN_EXCL, "", "active ground coils: this many pole pitches beyond a bogie's outer SC coils"),
     D(mg_em_def, "coil_error", coil_error, 0, 0, 0.1, 0, "m",
       "bound of each figure-eight coil's random displacement (y and z, uniform, independent per coil)"),
     D(mg_em_def, "panel_error", panel_error, 0, 0, 0.1, 0, "m",
