@@ -114,6 +114,7 @@ mg_em_def mg_em_def_default(void) {
   d.lsm_current_max = 1e6;
   d.lsm_current = 0;
   d.window = 2.5;
+  d.coupling_range = 2.5;
   d.coil_error = 0;
   d.panel_error = 0;
   d.offsets_file[0] = 0;
@@ -270,6 +271,8 @@ mg_em *mg_em_create(const mg_em_def *def_in, const mg_guideway *gw, int nbogie, 
       return fail(em, diag, "em.lsm_current must be >= 0, got %g", def->lsm_current);
   }
   NEED_POS(window);
+  if (!(def->coupling_range >= 0))
+    return fail(em, diag, "em.coupling_range must be >= 0, got %g", def->coupling_range);
   em->gap = gw->def.wall_y - def->sc_y;
   if (!(em->gap > 0))
     return fail(em, diag, "em.sc_y (%g m) must be < guideway.wall_y (%g m): the gap must be > 0, got %g",
@@ -506,14 +509,19 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
     for (int w = 0; w < 2; w++)
       for (int k = 0; k < nsc; k++) {
         const double Ik = B->I[w][k];
+        const double sk = B->s + (0.5 * (nsc - 1) - k) * d->sc_pitch, rng = d->coupling_range;
         for (int u = 0; u < B->nunit; u++) {
           const em_unit *U = &B->unit[u];
+          double *mg = &B->mg[(((size_t)w * nsc + k) * em->maxunit + u) * 8];
+          if (rng > 0 && fabs(U->s - sk) > rng) {
+            memset(mg, 0, 8 * sizeof *mg);
+            continue;
+          }
           const double *c = B->panel[U->pi].sc_loc[w][k];
           const double gapk = (w ? 1 : -1) * (c[1] - U->y[w]);
           if (!(gapk > em->touch_gap))
             return step_error(em, t, b, "SC coil %d (%s) touches the %s wall: gap %.4g m", k,
                               w ? "right" : "left", w ? "right" : "left", gapk);
-          double *mg = &B->mg[(((size_t)w * nsc + k) * em->maxunit + u) * 8];
           for (int l = 0; l < 2; l++) {
             const double ca[3] = {U->x[w], U->y[w], U->z[w] + (l ? -d->lev_offset : d->lev_offset)};
             mg[4 * l] = mg_em_rect_mutual(ca, d->lev_length, d->lev_height, c, d->sc_length,
@@ -635,6 +643,9 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
             const double ca[3] = {mg_em_row_x(P->len[w], d->lsm_per_panel, d->lsm_pitch, j),
                                   P->ody[w] + side * d->lsm_gap, P->odz[w]};
             for (int k = 0; k < nsc; k++) {
+              if (d->coupling_range > 0 &&
+                  fabs(sj - (B->s + (0.5 * (nsc - 1) - k) * d->sc_pitch)) > d->coupling_range)
+                continue;
               double g[3];
               mg_em_rect_mutual(ca, d->lsm_length, d->lsm_height, P->sc_loc[w][k], d->sc_length,
                                 d->sc_height, g);

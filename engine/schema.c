@@ -104,8 +104,8 @@ static TABLE(car_table, "car", "one car body, named by its key", car_rows);
 static const mg_schema_row bogie_rows[] = {
     D(mg_bogie_def, "mass", mass, 5600, 0, INF, MG_F_MIN_EXCL, "kg", "bogie mass including its SC magnet units"),
     V(mg_bogie_def, "box", box, bogie_box, 0, 100, MG_F_MIN_EXCL, "m", "size of the box whose inertia the bogie has [x, y, z]"),
-    D(mg_bogie_def, "magnet_x", magnet_x, 2.025, 0, 10, MG_F_MIN_EXCL, "m",
-      "half the distance between the front and rear magnet units (where the linear levitation acts)"),
+    D(mg_bogie_def, "magnet_x", magnet_x, 1.35, 0, 10, MG_F_MIN_EXCL, "m",
+      "half the distance between the centres of the front and rear magnet units (two SC coils each; where the linear levitation acts)"),
     D(mg_bogie_def, "magnet_y", magnet_y, 1.40, 0, 10, MG_F_MIN_EXCL, "m", "lateral position of the SC coil planes"),
 };
 static TABLE(bogie_table, "bogie", "the bogies (all alike)", bogie_rows);
@@ -207,6 +207,7 @@ static const mg_schema_row em_rows[] = {
     D(mg_em_def, "lsm_current_max", lsm_current_max, 1e6, 0, INF, MG_F_MIN_EXCL, "A", "limit of the LSM current amplitude"),
     D(mg_em_def, "lsm_current", lsm_current, 0, 0, INF, 0, "A", "fixed LSM current amplitude; 0 = from the speed controller"),
     D(mg_em_def, "window", window, 2.5, 0, 100, MG_F_MIN_EXCL, "", "active ground coils: this many pole pitches beyond a bogie's outer SC coils"),
+    D(mg_em_def, "coupling_range", coupling_range, 2.5, 0, 100, 0, "m", "each SC coil couples to ground coils within this distance along the track; 0 = the whole window"),
     D(mg_em_def, "coil_error", coil_error, 0, 0, 0.1, 0, "m",
       "bound of each figure-eight coil's random displacement (y and z, uniform, independent per coil)"),
     D(mg_em_def, "panel_error", panel_error, 0, 0, 0.1, 0, "m",

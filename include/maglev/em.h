@@ -113,6 +113,9 @@ typedef struct mg_em_def {
   /* active window and options */
   double window;             /* ground coils within this many pole pitches beyond a bogie's outer SC
                                 coil centres are active [-] (2.5) */
+  double coupling_range;     /* each SC coil couples only to ground coils whose centres lie within this
+                                distance along the track [m]; 0 = every coil of the window (2.5: force
+                                error 5e-5 of the lift against no cut-off, see bench/em_bench.c) */
   /* irregularities (SPEC §4): uniform in [-bound, bound], y and z independently */
   double coil_error;         /* bound of each figure-eight's own displacement [m] (0) */
   double panel_error;        /* bound of each panel's rigid displacement (both coil rows) [m] (0) */
