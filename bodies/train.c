@@ -76,7 +76,8 @@ mg_status mg_train_beam_mass_properties(const mg_beam_def *def, double *mass, do
   dWorldID w = dWorldCreate();
   const double origin[3] = {0, 0, 0};
   mg_beam_def d = *def;
-  d.damping_ratio = 0.0; /* mass properties only: no damping mapping needed */
+  d.damping_ratio = 0.5; /* mass properties only: any damping that maps without a warning */
+  d.damping_hz = 10.0;
   mg_beam *b = mg_beam_create(w, &d, origin, NULL, 1e-3, diag);
   if (!b) {
     dWorldDestroy(w);

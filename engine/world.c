@@ -11,6 +11,17 @@
 #include "maglev/guideway.h"
 #include "maglev/train.h"
 
+/* The ground-coil line's deviation from its nominal position (panel chords on a curve plus the
+ * irregularities) per panel and wall, cached: levitation: linear follows it. Direct-mapped by
+ * panel index; a panel's 28 coils are computed once when the train reaches it. */
+#define LINE_CACHE 32
+#define LINE_MAX_COILS 64
+typedef struct line_cache_entry {
+  long panel;
+  int valid;
+  double dy[LINE_MAX_COILS], dz[LINE_MAX_COILS]; /* track-frame deviation of each coil centre [m] */
+} line_cache_entry;
+
 struct mg_world {
   const mg_model *model;
   mg_world_opts opts;
@@ -18,6 +29,8 @@ struct mg_world {
   mg_guideway gw;
   mg_train *train;
   mg_em *em;                 /* levitation: circuits */
+  mg_em *layout;             /* levitation: linear on an irregular or curved guideway: coil layout only */
+  line_cache_entry line[2][LINE_CACHE]; /* [wall: 0 left, 1 right] */
   mg_em_body_state *em_state;
   mg_em_wrench *em_out;
   double t;                  /* simulated time [s] (negative during settling) */
@@ -80,6 +93,21 @@ mg_world *mg_world_create(const mg_model *m, const mg_world_opts *opts, mg_diag 
     w->em_state = calloc((size_t)m->nbogie, sizeof *w->em_state);
     w->em_out = calloc((size_t)m->nbogie, sizeof *w->em_out);
   }
+  if (sc->levitation == MG_LEV_LINEAR &&
+      (sc->guideway.radius > 0 || sc->em.coil_error > 0 || sc->em.panel_error > 0 || sc->em.offsets_file[0])) {
+    if (sc->em.lev_per_panel > LINE_MAX_COILS) {
+      mg_diag_set(diag, MG_ERR_INPUT, sc->path, 0, 0, "em.lev_per_panel must be at most %d with levitation: linear",
+                  LINE_MAX_COILS);
+      mg_world_destroy(w);
+      return NULL;
+    }
+    w->layout = mg_em_create(&sc->em, &w->gw, m->nbogie, sc->seed, diag);
+    if (!w->layout) {
+      if (diag && !diag->file[0]) snprintf(diag->file, sizeof diag->file, "%s", sc->path);
+      mg_world_destroy(w);
+      return NULL;
+    }
+  }
   w->out.nbogie = m->nbogie;
   const int nbody = mg_train_body_count(w->train);
   w->nominal_z = calloc((size_t)nbody, sizeof *w->nominal_z);
@@ -93,12 +121,73 @@ mg_world *mg_world_create(const mg_model *m, const mg_world_opts *opts, mg_diag 
 void mg_world_destroy(mg_world *w) {
   if (!w) return;
   mg_em_destroy(w->em);
+  mg_em_destroy(w->layout);
   free(w->em_state);
   free(w->em_out);
   free(w->nominal_z);
   mg_train_destroy(w->train);
   if (w->ode) dWorldDestroy(w->ode);
   free(w);
+}
+
+/* Deviation (lateral, vertical; track frame) of wall `side`'s coil line at arc length s:
+ * linear interpolation between the two nearest figure-eight coil centres. */
+static const line_cache_entry *line_panel(mg_world *w, int side, long k) {
+  line_cache_entry *e = &w->line[side > 0 ? 0 : 1][((k % LINE_CACHE) + LINE_CACHE) % LINE_CACHE];
+  if (!e->valid || e->panel != k) {
+    const mg_em_def *ed = &w->model->scene.em;
+    for (int j = 0; j < ed->lev_per_panel; j++) {
+      double c[3], s, y, z;
+      mg_em_lev_coil_centre(w->layout, side, k, j, c);
+      mg_guideway_project(&w->gw, c, &s, &y, &z);
+      e->dy[j] = y - side * w->gw.def.wall_y;
+      e->dz[j] = z;
+    }
+    e->panel = k;
+    e->valid = 1;
+  }
+  return e;
+}
+
+static void coil_line_offset(mg_world *w, int side, double s, double *dy, double *dz) {
+  const mg_guideway_def *g = &w->gw.def;
+  const int n = w->model->scene.em.lev_per_panel;
+  const double p = w->model->scene.em.lev_pitch;
+  /* Coil j of panel k sits at s = s0(k) + L/2 + (j - (n-1)/2) p (as the EM layout places it). */
+  long k = mg_guideway_panel_index(&w->gw, s);
+  const double x = s - (g->panel_offset + k * g->panel_length);
+  double fj = (x - 0.5 * g->panel_length) / p + 0.5 * (n - 1);
+  long j0 = (long)floor(fj);
+  const double a = fj - j0;
+  double y0, z0, y1, z1;
+  long k0 = k, k1 = k, j1 = j0 + 1;
+  if (j0 < 0) { k0 = k - 1; j0 = n - 1; }
+  if (j1 > n - 1) { k1 = k + 1; j1 = 0; }
+  const line_cache_entry *e0 = line_panel(w, side, k0);
+  y0 = e0->dy[j0];
+  z0 = e0->dz[j0];
+  const line_cache_entry *e1 = line_panel(w, side, k1);
+  y1 = e1->dy[j1];
+  z1 = e1->dz[j1];
+  *dy = (1 - a) * y0 + a * y1;
+  *dz = (1 - a) * z0 + a * z1;
+}
+
+/* The guideway reference a magnet unit of one side follows in the linear model: the vertical
+ * deviation of its own wall's coil line and the mean lateral deviation of both walls (a lateral
+ * shift of both walls moves the centred position; opposite shifts cancel), averaged over the
+ * unit's two SC coils (x = +-sc_pitch/2 about the unit centre). */
+static void linear_reference(mg_world *w, int side, double s, double *yref, double *zref) {
+  *yref = *zref = 0;
+  if (!w->layout) return;
+  const double half = 0.5 * w->model->scene.em.sc_pitch;
+  for (int c = -1; c <= 1; c += 2) {
+    double dyl, dzl, dyr, dzr;
+    coil_line_offset(w, +1, s + c * half, &dyl, &dzl);
+    coil_line_offset(w, -1, s + c * half, &dyr, &dzr);
+    *yref += 0.25 * (dyl + dyr);
+    *zref += 0.5 * (side > 0 ? dzl : dzr);
+  }
 }
 
 /* levitation: linear — spring-dampers at the four magnet units of each bogie towards the null
@@ -115,11 +204,12 @@ static void apply_linear_levitation(mg_world *w) {
         dVector3 p, v;
         dBodyGetRelPointPos(body, px, py, 0, p);
         dBodyGetRelPointVel(body, px, py, 0, v);
-        double s, y, z, n[3], u[3];
+        double s, y, z, n[3], u[3], yref, zref;
         mg_guideway_project(&w->gw, p, &s, &y, &z);
         mg_guideway_frame(&w->gw, s, NULL, NULL, n, u);
-        const double fz = -0.25 * (L->kz * z + L->cz * dot3(v, u));
-        const double fy = -0.25 * (L->ky * (y - py) + L->cy * dot3(v, n));
+        linear_reference(w, iy, s, &yref, &zref);
+        const double fz = -0.25 * (L->kz * (z - zref) + L->cz * dot3(v, u));
+        const double fy = -0.25 * (L->ky * (y - py - yref) + L->cy * dot3(v, n));
         dBodyAddForceAtPos(body, fz * u[0] + fy * n[0], fz * u[1] + fy * n[1], fz * u[2] + fy * n[2],
                            p[0], p[1], p[2]);
         fz_tot += fz;
