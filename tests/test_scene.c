@@ -115,7 +115,7 @@ static void extends_merge(void) {
   CHECK(st == MG_OK, "demo scene: %s", d.message);
   CHECK(s.ncar == 3, "ncar %d", s.ncar);
   CHECK(!strcmp(s.name, "demo"), "name %s", s.name);
-  CHECK_ABS(s.duration, 4.0, 0, "duration overridden by demo.yaml");
+  CHECK_ABS(s.duration, 10.0, 0, "duration overridden by demo.yaml");
   CHECK_ABS(s.dt, 0.0005, 0, "dt inherited from reference.yaml");
   CHECK_ABS(s.car[0].mass, 20000, 0, "car1 mass inherited");
   CHECK(!strcmp(s.car[1].name, "car2"), "car order kept: %s", s.car[1].name);
