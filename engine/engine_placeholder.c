@@ -1,2 +1,0 @@
-/* Placeholder so the area library is never empty; removed when the first source lands. */
-typedef int mg_engine_placeholder_;
