@@ -203,8 +203,10 @@ static void tune(mg_beam *b) {
 void mg_beam_set_timestep(mg_beam *b, double dt) {
   MG_ASSERT(b && dt > 0, "mg_beam_set_timestep needs a beam and dt > 0");
   double want = mg_beam_def_beta(&b->def);
+  /* No damping asked (0) is met as closely as ODE allows: say so quietly. A positive ratio that
+   * cannot be reached is worth a warning. */
   if (want < dt)
-    mg_log(MG_LOG_WARN,
+    mg_log(b->def.damping_ratio > 0 ? MG_LOG_WARN : MG_LOG_INFO,
            "beam: damping ratio %g at %g Hz needs beta = %g s < dt = %g s; using beta = dt "
            "(damping ratio %g at %g Hz)",
            b->def.damping_ratio, b->def.damping_hz, want, dt, M_PI * b->def.damping_hz * dt,

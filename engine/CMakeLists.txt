@@ -28,6 +28,7 @@ add_executable(maglev_cli
   cli.c
   cmd_run.c
   cmd_spectrum.c cmd_compare.c
+  cmd_modes.c cmd_calibrate.c
   cmd_emcurve.c
 )
 set_target_properties(maglev_cli PROPERTIES OUTPUT_NAME maglev)

@@ -18,6 +18,8 @@ int mg_cmd_show(int argc, char **argv);
 int mg_cmd_scene_doc(int argc, char **argv);
 int mg_cmd_spectrum(int argc, char **argv);
 int mg_cmd_compare(int argc, char **argv);
+int mg_cmd_modes(int argc, char **argv);
+int mg_cmd_calibrate(int argc, char **argv);
 int mg_cmd_emcurve(int argc, char **argv);
 
 /* Option parsing helpers: return 1 when argv[*i] is `name` and take its value (moving *i);

@@ -14,6 +14,8 @@ static const mg_cli_command commands[] = {
     {"scene-doc", mg_cmd_scene_doc, "print the documentation of every scene key (docs/scenes.md)"},
     {"spectrum", mg_cmd_spectrum, "spectra, peaks and ride comfort of a run directory"},
     {"compare", mg_cmd_compare, "overlay the spectra of several runs in one PNG"},
+    {"modes", mg_cmd_modes, "modal analysis of a car body's elastic model (eigen + ODE ring-down)"},
+    {"calibrate", mg_cmd_calibrate, "fit E_end/E_mid of an elastic car to target bending frequencies"},
     {"em-curve", mg_cmd_emcurve, "EDS characteristic of one bogie: lift, drag, guidance, stiffness vs speed"},
     {"help", NULL, "show this help"},
 };

@@ -1,0 +1,156 @@
+/* `maglev calibrate`: fits a car's E_end and E_mid to target vertical bending frequencies and
+ * writes a scene that extends the input with the fitted moduli. */
+#define _XOPEN_SOURCE 700 /* realpath */
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "cmd_beam.h"
+#include "maglev/maglev.h"
+
+static const char *calibrate_help =
+    "usage: maglev calibrate SCENE --target MODE:HZ [--target MODE:HZ] [--support S] [--car NAME]\n"
+    "                        -o NEW.yaml\n"
+    "\n"
+    "Fits E_end and E_mid of a car's elastic model (mass, geometry and damping unchanged) so that\n"
+    "the named vertical bending modes (1 = first) hit the target frequencies, and writes NEW.yaml,\n"
+    "a scene that `extends:` SCENE and overrides train.cars.NAME.beam.e_end / e_mid.\n"
+    "With one target both moduli are scaled; with two, their ratio is fitted too.\n"
+    "\n"
+    "  --target MODE:HZ  vertical bending mode order and its target frequency (once or twice)\n"
+    "  --support S       free, ends or suspension (default suspension: on the car's air springs)\n"
+    "  --car NAME        the car (default: the middle car)\n"
+    "  -o NEW.yaml       the scene to write\n"
+    "Exit codes: 0 ok, 1 the fit failed or the file could not be written, 2 bad input (also an\n"
+    "impossible request: the message gives the reachable range).\n";
+
+/* Path of `target` relative to directory `dir` (both made absolute). */
+static void relative_path(const char *target, const char *out_file, char *res, size_t n) {
+  char abs_t[PATH_MAX], abs_d[PATH_MAX], dir[PATH_MAX];
+  snprintf(dir, sizeof dir, "%s", out_file);
+  char *slash = strrchr(dir, '/');
+  if (slash)
+    *slash = 0;
+  else
+    snprintf(dir, sizeof dir, ".");
+  if (!realpath(target, abs_t) || !realpath(dir, abs_d)) {
+    snprintf(res, n, "%s", target);
+    return;
+  }
+  /* Common directory prefix, then one ../ per remaining component of dir. */
+  size_t i = 0, last = 0;
+  while (abs_t[i] && abs_t[i] == abs_d[i]) {
+    if (abs_t[i] == '/') last = i;
+    i++;
+  }
+  if (abs_d[i] == 0 && abs_t[i] == '/') last = i;
+  res[0] = 0;
+  for (const char *p = abs_d + last; *p; p++)
+    if (*p == '/' && p[1]) strncat(res, "../", n - strlen(res) - 1);
+  strncat(res, abs_t + last + 1, n - strlen(res) - 1);
+}
+
+int mg_cmd_calibrate(int argc, char **argv) {
+  const char *scene_path = NULL, *car = NULL, *out = NULL, *sup_name = "suspension";
+  mg_calib_target t[2];
+  int nt = 0, bad = 0;
+  for (int i = 1; i < argc; i++) {
+    const char *v;
+    if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+      fputs(calibrate_help, stdout);
+      return 0;
+    } else if (mg_cli_opt(argc, argv, &i, "--target", &v, &bad)) {
+      int order;
+      double hz;
+      char extra;
+      if (sscanf(v, "%d:%lf%c", &order, &hz, &extra) != 2) {
+        fprintf(stderr, "maglev calibrate: --target must be MODE:HZ (e.g. 1:10.5), got '%s'\n", v);
+        return 2;
+      }
+      if (nt == 2) {
+        fprintf(stderr, "maglev calibrate: at most two --target (E_end and E_mid are the only "
+                        "unknowns)\n");
+        return 2;
+      }
+      t[nt].order = order;
+      t[nt].freq_hz = hz;
+      nt++;
+    } else if (mg_cli_opt(argc, argv, &i, "--support", &v, &bad)) {
+      sup_name = v;
+    } else if (mg_cli_opt(argc, argv, &i, "--car", &v, &bad)) {
+      car = v;
+    } else if (mg_cli_opt(argc, argv, &i, "-o", &v, &bad)) {
+      out = v;
+    } else if (argv[i][0] == '-' || scene_path) {
+      fprintf(stderr, "maglev calibrate: unexpected argument '%s' (see maglev calibrate --help)\n",
+              argv[i]);
+      return 2;
+    } else {
+      scene_path = argv[i];
+    }
+    if (bad) return 2;
+  }
+  if (!scene_path || !out || nt == 0) {
+    fprintf(stderr, "maglev calibrate: needs SCENE, at least one --target and -o NEW.yaml\n\n%s",
+            calibrate_help);
+    return 2;
+  }
+  const int support = mg_cli_beam_support(sup_name);
+  if (support < 0) {
+    fprintf(stderr, "maglev calibrate: --support must be free, ends or suspension, got '%s'\n",
+            sup_name);
+    return 2;
+  }
+  mg_scene *sc = calloc(1, sizeof *sc);
+  if (!sc) return 1;
+  mg_diag d = {0};
+  char buf[2048];
+  if (mg_scene_load(scene_path, sc, &d) != MG_OK) {
+    fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
+    free(sc);
+    return 2;
+  }
+  int ic, rc;
+  mg_beam_def def;
+  mg_point_spring sp[4];
+  if ((rc = mg_cli_beam_car("calibrate", sc, car, &ic, &def, sp)) != 0) {
+    free(sc);
+    return rc;
+  }
+  mg_calib_result r;
+  mg_status st = mg_beam_calibrate(&def, (mg_beam_support)support, sp, 4, sc->dt, t, nt, &r, &d);
+  if (st != MG_OK) {
+    fprintf(stderr, "maglev calibrate: %s\n", d.message);
+    free(sc);
+    return st == MG_ERR_INPUT ? 2 : 1;
+  }
+  printf("car %s, support %s: E_end %.6g -> %.6g Pa, E_mid %.6g -> %.6g Pa (mass %.1f kg kept)\n",
+         sc->car[ic].name, sup_name, def.E_end, r.E_end, def.E_mid, r.E_mid, mg_beam_def_mass(&def));
+  for (int k = 0; k < nt; k++)
+    printf("  vertical mode %d: target %.4f Hz, achieved %.4f Hz, residual %+.2e\n", t[k].order,
+           t[k].freq_hz, r.achieved_hz[k], r.residual[k]);
+
+  char rel[PATH_MAX];
+  relative_path(scene_path, out, rel, sizeof rel);
+  FILE *f = fopen(out, "w");
+  if (!f) {
+    fprintf(stderr, "maglev calibrate: cannot write %s\n", out);
+    free(sc);
+    return 1;
+  }
+  fprintf(f, "# Written by `maglev calibrate`: %s with E_end, E_mid of car %s fitted on support %s.\n",
+          rel, sc->car[ic].name, sup_name);
+  for (int k = 0; k < nt; k++)
+    fprintf(f, "# vertical mode %d: target %.6g Hz, achieved %.6g Hz (residual %+.2e)\n", t[k].order,
+            t[k].freq_hz, r.achieved_hz[k], r.residual[k]);
+  fprintf(f, "extends: %s\n", rel);
+  fprintf(f, "train:\n  cars:\n    %s:\n      beam:\n", sc->car[ic].name);
+  fprintf(f, "        e_end: %.9g\n        e_mid: %.9g\n", r.E_end, r.E_mid);
+  fclose(f);
+  printf("wrote %s\n", out);
+  free(sc);
+  return 0;
+}

@@ -1,0 +1,226 @@
+/* `maglev modes`: modal analysis of a car body's elastic model (eigen-analysis and ODE ring-down). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "cmd_beam.h"
+#include "maglev/beam.h"
+#include "maglev/maglev.h"
+#include "maglev/model.h"
+#include "maglev/scene.h"
+
+static const char *modes_help =
+    "usage: maglev modes SCENE [--support free|ends|suspension] [--car NAME] [--csv FILE]\n"
+    "                          [--fmax HZ] [--no-ringdown] [--duration S]\n"
+    "\n"
+    "Modal analysis of a car body's elastic model (train.cars.NAME.beam; default: the middle car):\n"
+    "the linearised chain (exactly the masses and joint stiffnesses ODE integrates) solved with\n"
+    "LAPACK, and a ring-down of the chain in ODE (the scene's stepper and dt) whose spectral peaks\n"
+    "are matched to the vertical and lateral modes.\n"
+    "\n"
+    "  --support S     free (free-free), ends (vertical and lateral translation of the end nodes\n"
+    "                  held), suspension (on the car's air springs, bogies held fixed); default free\n"
+    "  --car NAME      the car to analyse (default: the middle car)\n"
+    "  --csv FILE      write the mode table to FILE (columns index,frequency_hz,damping_ratio,\n"
+    "                  direction,order,ringdown_hz; ringdown_hz empty when not measured) and the\n"
+    "                  mode shapes to FILE-shapes.csv (FILE without .csv, plus -shapes.csv)\n"
+    "  --fmax HZ       highest frequency printed and rung down (default 50)\n"
+    "  --no-ringdown   skip the ODE ring-down\n"
+    "  --duration S    ring-down length (default 2 s)\n"
+    "Exit codes: 0 ok, 1 the analysis failed, 2 bad input.\n";
+
+/* Parses a support name; returns -1 when unknown. */
+int mg_cli_beam_support(const char *s) {
+  if (!strcmp(s, "free")) return MG_SUPPORT_FREE;
+  if (!strcmp(s, "ends")) return MG_SUPPORT_ENDS;
+  if (!strcmp(s, "suspension")) return MG_SUPPORT_SPRINGS;
+  return -1;
+}
+
+/* The car's beam definition and air springs (two per end at +-spring_y, half the end's
+ * stiffness and damping each, on the end nodes). Returns 0, or 2 after printing an error. */
+int mg_cli_beam_car(const char *cmd, const mg_scene *sc, const char *car, int *icar,
+                    mg_beam_def *def, mg_point_spring sp[4]) {
+  int ic = sc->ncar / 2;
+  if (car) {
+    ic = -1;
+    for (int i = 0; i < sc->ncar; i++)
+      if (!strcmp(sc->car[i].name, car)) ic = i;
+    if (ic < 0) {
+      fprintf(stderr, "maglev %s: no car named '%s' in %s\n", cmd, car, sc->path);
+      return 2;
+    }
+  }
+  *icar = ic;
+  *def = sc->car[ic].beam;
+  def->length = sc->car[ic].length;
+  mg_diag d = {0};
+  mg_model *m = mg_model_create(sc, &d);
+  if (!m) {
+    char buf[2048];
+    fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
+    return 2;
+  }
+  const double dx = def->length / (def->nodes - 1);
+  for (int e = 0; e < 2; e++) {
+    const mg_car_end *end = &m->car[ic].end[e];
+    int node = (int)lround((0.5 * def->length + end->x) / dx);
+    if (node < 0) node = 0;
+    if (node > def->nodes - 1) node = def->nodes - 1;
+    for (int s = 0; s < 2; s++) {
+      mg_point_spring *p = &sp[2 * e + s];
+      p->node = node;
+      p->y = s ? -sc->car[ic].suspension.spring_y : sc->car[ic].suspension.spring_y;
+      p->kz = 0.5 * end->kz;
+      p->ky = 0.5 * end->ky;
+      p->cz = 0.5 * end->cz;
+      p->cy = 0.5 * end->cy;
+    }
+  }
+  mg_model_destroy(m);
+  return 0;
+}
+
+/* FILE.csv -> FILE-shapes.csv */
+static void shapes_path(const char *csv, char *out, size_t n) {
+  size_t l = strlen(csv);
+  if (l > 4 && !strcmp(csv + l - 4, ".csv"))
+    snprintf(out, n, "%.*s-shapes.csv", (int)(l - 4), csv);
+  else
+    snprintf(out, n, "%s-shapes.csv", csv);
+}
+
+int mg_cmd_modes(int argc, char **argv) {
+  const char *scene_path = NULL, *car = NULL, *csv = NULL, *sup_name = "free";
+  double fmax = 50, duration = 2.0;
+  int ringdown = 1, bad = 0;
+  for (int i = 1; i < argc; i++) {
+    const char *v;
+    if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+      fputs(modes_help, stdout);
+      return 0;
+    } else if (mg_cli_opt(argc, argv, &i, "--support", &v, &bad)) {
+      sup_name = v;
+    } else if (mg_cli_opt(argc, argv, &i, "--car", &v, &bad)) {
+      car = v;
+    } else if (mg_cli_opt(argc, argv, &i, "--csv", &v, &bad)) {
+      csv = v;
+    } else if (mg_cli_opt(argc, argv, &i, "--fmax", &v, &bad)) {
+      if (!mg_cli_double("modes", "--fmax", v, &fmax)) return 2;
+    } else if (mg_cli_opt(argc, argv, &i, "--duration", &v, &bad)) {
+      if (!mg_cli_double("modes", "--duration", v, &duration)) return 2;
+    } else if (!strcmp(argv[i], "--no-ringdown")) {
+      ringdown = 0;
+    } else if (argv[i][0] == '-' || scene_path) {
+      fprintf(stderr, "maglev modes: unexpected argument '%s' (see maglev modes --help)\n", argv[i]);
+      return 2;
+    } else {
+      scene_path = argv[i];
+    }
+    if (bad) return 2;
+  }
+  if (!scene_path) {
+    fputs(modes_help, stderr);
+    return 2;
+  }
+  const int support = mg_cli_beam_support(sup_name);
+  if (support < 0) {
+    fprintf(stderr, "maglev modes: --support must be free, ends or suspension, got '%s'\n", sup_name);
+    return 2;
+  }
+  if (!(fmax > 0) || !(duration > 0)) {
+    fprintf(stderr, "maglev modes: --fmax and --duration must be > 0\n");
+    return 2;
+  }
+  mg_scene *sc = calloc(1, sizeof *sc);
+  if (!sc) return 1;
+  mg_diag d = {0};
+  char buf[2048];
+  if (mg_scene_load(scene_path, sc, &d) != MG_OK) {
+    fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
+    free(sc);
+    return 2;
+  }
+  int ic, rc;
+  mg_beam_def def;
+  mg_point_spring sp[4];
+  if ((rc = mg_cli_beam_car("modes", sc, car, &ic, &def, sp)) != 0) {
+    free(sc);
+    return rc;
+  }
+  if (!sc->car[ic].elastic)
+    fprintf(stderr, "maglev modes: note: car %s is rigid in this scene; analysing its beam parameters\n",
+            sc->car[ic].name);
+  mg_modes m;
+  mg_status st = mg_beam_modes(&def, (mg_beam_support)support, sp, 4, sc->dt, &m, &d);
+  if (st == MG_OK && ringdown) {
+    mg_beam_stepper stp = {sc->stepper == MG_STEP_QUICK, sc->iterations};
+    st = mg_beam_ringdown(&def, (mg_beam_support)support, sp, 4, sc->dt, stp, duration, fmax, &m, &d);
+    if (st != MG_OK) mg_modes_free(&m);
+  }
+  if (st != MG_OK) {
+    fprintf(stderr, "maglev modes: %s\n", mg_diag_format(&d, buf, sizeof buf));
+    free(sc);
+    return st == MG_ERR_INPUT ? 2 : 1;
+  }
+
+  /* Readable table. */
+  printf("modes of car %s (%s), support %s: %d nodes, mass %.1f kg, E_end %.4g Pa, E_mid %.4g Pa, "
+         "dt %g s\n",
+         sc->car[ic].name, sc->path, sup_name, def.nodes, mg_beam_def_mass(&def), def.E_end,
+         def.E_mid, sc->dt);
+  printf("%5s  %10s  %8s  %-9s %5s  %11s  %8s\n", "index", "freq [Hz]", "damping", "direction",
+         "order", "ringdown Hz", "diff");
+  for (int k = 0; k < m.nmodes && m.mode[k].freq_hz <= fmax; k++) {
+    const mg_mode *md = &m.mode[k];
+    printf("%5d  %10.4f  %8.4f  %-9s %5d", k, md->freq_hz, md->damping_ratio,
+           mg_mode_dir_name(md->dir), md->order);
+    if (md->ringdown_hz > 0)
+      printf("  %11.4f  %+7.3f%%\n", md->ringdown_hz, 100 * (md->ringdown_hz / md->freq_hz - 1));
+    else
+      printf("  %11s  %8s\n", "-", "");
+  }
+  if (ringdown)
+    printf("(ring-down: %s, dt %g s, %g s; a ring-down shows the damped frequency "
+           "f*sqrt(1-zeta^2))\n",
+           sc->stepper == MG_STEP_QUICK ? "dWorldQuickStep" : "dWorldStep", sc->dt, duration);
+
+  /* CSV files. */
+  rc = 0;
+  if (csv) {
+    FILE *f = fopen(csv, "w");
+    char sp_path[1024];
+    shapes_path(csv, sp_path, sizeof sp_path);
+    FILE *g = f ? fopen(sp_path, "w") : NULL;
+    if (!f || !g) {
+      fprintf(stderr, "maglev modes: cannot write %s\n", f ? sp_path : csv);
+      if (f) fclose(f);
+      rc = 1;
+    } else {
+      fprintf(f, "index,frequency_hz,damping_ratio,direction,order,ringdown_hz\n");
+      for (int k = 0; k < m.nmodes; k++) {
+        const mg_mode *md = &m.mode[k];
+        fprintf(f, "%d,%.9g,%.6g,%s,%d,", k, md->freq_hz, md->damping_ratio,
+                mg_mode_dir_name(md->dir), md->order);
+        if (md->ringdown_hz > 0) fprintf(f, "%.9g", md->ringdown_hz);
+        fputc('\n', f);
+      }
+      fprintf(g, "index,node,x_m,ux,uy,uz,rx,ry,rz\n");
+      const double dx = def.length / (def.nodes - 1);
+      for (int k = 0; k < m.nmodes; k++)
+        for (int i = 0; i < m.nodes; i++) {
+          const double *s = m.shape + ((size_t)k * m.nodes + i) * 6;
+          fprintf(g, "%d,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", k, i, -0.5 * def.length + i * dx,
+                  s[0], s[1], s[2], s[3], s[4], s[5]);
+        }
+      fclose(f);
+      fclose(g);
+      printf("wrote %s and %s\n", csv, sp_path);
+    }
+  }
+  mg_modes_free(&m);
+  free(sc);
+  return rc;
+}
