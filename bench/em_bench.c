@@ -77,11 +77,16 @@ int main(int argc, char **argv) {
   double us;
   mg_em_timing tm;
   double *ref = calloc((size_t)steps * 12, sizeof(double));
-  run(&d, steps, ref, &us, &tm);
+  /* reference: no coupling cut-off (every coil of the window, exact closed form) */
+  mg_em_def exact = d;
+  exact.coupling_range = 0;
+  run(&exact, steps, ref, &us, &tm);
+  printf("no cut-off (reference): %.1f us/step\n", us);
+  run(&d, steps, NULL, &us, &tm);
   double fmax_ = 0;
   for (int i = 0; i < steps * 4; i++) fmax_ = fmax(fmax_, fabs(ref[3 * i + 2]));
-  printf("EM solver, 4 bogies (32 SC coils), 500 km/h, dt 0.5 ms, window %.1f pole pitches, LSM on\n",
-         d.window);
+  printf("EM solver, 4 bogies (32 SC coils), 500 km/h, dt 0.5 ms, window %.1f pole pitches, LSM on, default coupling_range %.2f m\n",
+         d.window, d.coupling_range);
   printf("  %.1f us/step  (mutual %.1f, circuits %.1f, forces+LSM %.1f us/step)\n", us,
          1e6 * tm.mutual / tm.steps, 1e6 * tm.circuit / tm.steps, 1e6 * tm.force / tm.steps);
   /* the coupling cut-off against the full window (forces along a 2000-step run) */

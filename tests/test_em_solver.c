@@ -367,7 +367,74 @@ static void ode_plugin(void) {
   dWorldDestroy(world);
 }
 
+/* On a curve the coil lines are chords: averaged over a panel they sit 2/3 of the sagitta
+ * l^2/(8R) towards the centre, so a bogie following the arc feels a mean guidance force towards
+ * the centre equal to the lateral stiffness times that offset (within 10 %). */
+static void curve_chords(void) {
+  mg_em_def d = quick_def();
+  d.window = 1.5;
+  const double v = 500 / 3.6, R = 2000.0;
+  avg yp = run_avg(&d, v, 0.04, 0.002), ym = run_avg(&d, v, 0.04, -0.002);
+  const double ky = -(yp.guidance - ym.guidance) / 0.004;
+  mg_guideway_def gd = mg_guideway_def_default();
+  gd.radius = R;
+  gd.curve_left = 1;
+  mg_guideway g;
+  mg_guideway_init(&g, &gd);
+  mg_em *em = mg_em_create(&d, &g, 1, 1, NULL);
+  const double dt = 0.5e-3;
+  const long ntr = (long)(12.0 / (v * dt)), nav = (long)llround(4 * 12.58 / (v * dt));
+  double guid = 0;
+  for (long i = 0; i < ntr + nav; i++) {
+    double r[3], t[3], n[3], u[3];
+    mg_guideway_frame(&g, 100 + v * i * dt, r, t, n, u);
+    mg_em_body_state st;
+    memset(&st, 0, sizeof st);
+    for (int k = 0; k < 3; k++) {
+      st.pos[k] = r[k] - 0.04 * u[k];
+      st.vel[k] = v * t[k];
+      st.R[3 * k] = t[k], st.R[3 * k + 1] = n[k], st.R[3 * k + 2] = u[k];
+    }
+    mg_em_wrench w;
+    CHECK(mg_em_step(em, i * dt, dt, &st, &w) == 0, "step");
+    if (i < ntr) continue;
+    mg_em_bogie_info inf;
+    mg_em_bogie_info_get(em, 0, &inf);
+    guid += inf.guidance / nav;
+  }
+  const double sag = 12.58 * 12.58 / (8 * R);
+  CHECK_REL(guid, ky * 2.0 / 3.0 * sag, 0.10, "mean guidance on the curve vs k_y * 2/3 sagitta");
+  mg_em_destroy(em);
+}
+
+/* Flux-conserving SC coils: the ground currents' linkage changes the SC currents by a small
+ * amount (I - I0 = -psi/L_SC), opposite in sign to the linkage, and the lift changes accordingly
+ * little (< 5 %). */
+static void flux_conserving(void) {
+  mg_em_def d = quick_def();
+  d.window = 1.5;
+  const double v = 500 / 3.6;
+  avg a = run_avg(&d, v, 0.04, 0);
+  d.sc_flux_conserving = 1;
+  avg b = run_avg(&d, v, 0.04, 0);
+  CHECK(fabs(b.lift - a.lift) < 0.05 * a.lift && b.lift != a.lift, "lift %g vs constant-current %g", b.lift, a.lift);
+  mg_guideway g = straight();
+  mg_em *em = mg_em_create(&d, &g, 1, 1, NULL);
+  mg_em_body_state st;
+  mg_em_wrench w;
+  for (int i = 0; i < 200; i++) {
+    state_at(&st, 40 + v * i * 1e-4, 0, -0.04, v);
+    mg_em_step(em, i * 1e-4, 1e-4, &st, &w);
+  }
+  const double *I = mg_em_sc_currents(em, 0);
+  double dev = 0;
+  for (int k = 0; k < 8; k++) dev = fmax(dev, fabs(fabs(I[k]) - d.sc_mmf) / d.sc_mmf);
+  CHECK(dev > 1e-6 && dev < 0.05, "SC current deviation %g of the nominal", dev);
+  mg_em_destroy(em);
+}
+
 MGT_MAIN(MGT_CASE(null_flux), MGT_CASE(lift_linear), MGT_CASE(guidance_restoring),
          MGT_CASE(energy_balance), MGT_CASE(lsm_thrust), MGT_CASE(lsm_controller),
          MGT_CASE(operating_point), MGT_CASE(seeds), MGT_CASE(offsets_file), MGT_CASE(bad_input),
-         MGT_CASE(touch_wall), MGT_CASE(ode_plugin))
+         MGT_CASE(touch_wall), MGT_CASE(ode_plugin), MGT_CASE(curve_chords),
+         MGT_CASE(flux_conserving))
