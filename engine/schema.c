@@ -200,8 +200,7 @@ static const mg_schema_row em_rows[] = {
     D(mg_em_def, "lsm_height", lsm_height, 0.60, 0, 10, MG_F_MIN_EXCL, "m", "LSM coil height along z, centred on the null line"),
     D(mg_em_def, "lsm_gap", lsm_gap, 0.20, 0, 10, MG_F_MIN_EXCL, "m", "LSM coil plane behind the levitation-coil plane"),
     D(mg_em_def, "lsm_load_angle", lsm_load_angle, 1.5707963267948966, -3.2, 3.2, 0, "rad", "load angle between the SC field and the LSM current wave"),
-    {.key = "lsm_speed_kmh", .type = MG_T_SPEED, .offset = offsetof(mg_em_def, lsm_speed), .def = 500, .min = 0,
-     .max = 1000, .unit = "km/h", .doc = "set speed of the LSM speed controller"},
+    /* The LSM controller's set speed is train.speed_kmh (one speed per scene, set by the world). */
     D(mg_em_def, "lsm_kp", lsm_kp, 2e5, 0, INF, 0, "N s/m", "speed controller: thrust per speed error, on top of the drag feedforward"),
     D(mg_em_def, "lsm_ki", lsm_ki, 1e5, 0, INF, 0, "N/m", "speed controller: integral gain"),
     D(mg_em_def, "lsm_current_max", lsm_current_max, 1e6, 0, INF, MG_F_MIN_EXCL, "A", "limit of the LSM current amplitude"),

@@ -84,7 +84,9 @@ mg_world *mg_world_create(const mg_model *m, const mg_world_opts *opts, mg_diag 
   if (w->opts.hold_bogies)
     for (int b = 0; b < m->nbogie; b++) dBodySetKinematic(mg_train_bogie(w->train, b));
   if (sc->levitation == MG_LEV_CIRCUITS) {
-    w->em = mg_em_create(&sc->em, &w->gw, m->nbogie, sc->seed, diag);
+    mg_em_def ed = sc->em;
+    ed.lsm_speed = sc->speed; /* the speed controller holds the train's set speed */
+    w->em = mg_em_create(&ed, &w->gw, m->nbogie, sc->seed, diag);
     if (!w->em) {
       if (diag && !diag->file[0]) snprintf(diag->file, sizeof diag->file, "%s", sc->path);
       mg_world_destroy(w);

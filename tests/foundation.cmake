@@ -5,3 +5,4 @@ mg_test(test_scene SOURCES test_scene.c CASES valid_minimal unknown_key duplicat
         resolved_roundtrip docs_in_step)
 mg_test(test_train SOURCES test_train.c CASES static_deflection bounce_frequency determinism
         divergence_stops_cleanly)
+mg_test(test_curve SOURCES test_curve.c CASES balance_speed cant_deficiency_sign panel_passing_peak)
