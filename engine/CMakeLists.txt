@@ -14,6 +14,7 @@ mg_area_library(mg_engine
   model.c
   world.c
   run.c
+  record.c
 )
 target_link_libraries(mg_engine PUBLIC mg_base mg_electromag mg_bodies mg_signal PkgConfig::YAML
                                        PkgConfig::HDF5)
@@ -33,3 +34,10 @@ add_executable(maglev_cli
 )
 set_target_properties(maglev_cli PROPERTIES OUTPUT_NAME maglev)
 target_link_libraries(maglev_cli PRIVATE maglev)
+# Recorded runs: replay everywhere; rendering only with the optional renderer (MG_HAVE_RENDER).
+target_sources(maglev_cli PRIVATE cmd_replay.c cmd_render.c)
+if(MG_BUILD_RENDER)
+  target_sources(maglev_cli PRIVATE draw.c)
+  target_link_libraries(maglev_cli PRIVATE mg_render)
+  target_compile_definitions(maglev_cli PRIVATE MG_HAVE_RENDER=1)
+endif()

@@ -21,6 +21,9 @@ int mg_cmd_compare(int argc, char **argv);
 int mg_cmd_modes(int argc, char **argv);
 int mg_cmd_calibrate(int argc, char **argv);
 int mg_cmd_emcurve(int argc, char **argv);
+int mg_cmd_replay(int argc, char **argv);
+int mg_cmd_render(int argc, char **argv);
+int mg_cmd_render_modes(int argc, char **argv);
 
 /* Option parsing helpers: return 1 when argv[*i] is `name` and take its value (moving *i);
  * print "maglev CMD: NAME needs a value" and set *bad when the value is missing. */

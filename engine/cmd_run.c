@@ -36,7 +36,7 @@ static void progress(double t, double t_end, double wall, long steps, void *user
 }
 
 static const char *run_help =
-    "usage: maglev run SCENE [-o DIR] [--quiet] [--no-analysis]\n"
+    "usage: maglev run SCENE [-o DIR] [--quiet] [--no-analysis] [--record FILE.h5 [--record-every N]]\n"
     "\n"
     "Runs SCENE: settles the train to static equilibrium (simulation.settle), then steps the\n"
     "recorded window (simulation.duration) with the fixed time step simulation.dt.\n"
@@ -44,6 +44,9 @@ static const char *run_help =
     "  -o DIR          output directory (default: out/<scene name>)\n"
     "  --quiet         no progress bar (it is shown only on a terminal anyway)\n"
     "  --no-analysis   skip spectra, comfort figures and the plot at the end\n"
+    "  --record FILE.h5  record frames (body states, outputs, forces, coil currents) to HDF5 for\n"
+    "                  maglev replay / maglev render (docs/replay.md); readable even if killed\n"
+    "  --record-every N  one frame every N output samples (default 1)\n"
     "\n"
     "Writes DIR/timeseries.csv, DIR/summary.json, DIR/scene.yaml (the resolved scene) and,\n"
     "unless --no-analysis, DIR/spectrum.csv and DIR/spectrum.png. See docs/outputs.md.\n"
@@ -52,7 +55,8 @@ static const char *run_help =
 
 int mg_cmd_run(int argc, char **argv) {
   const char *scene_path = NULL, *out = NULL;
-  int quiet = 0, analyze = 1, bad = 0;
+  int quiet = 0, analyze = 1, bad = 0, record_every = 1;
+  const char *record = NULL;
   for (int i = 1; i < argc; i++) {
     const char *v;
     if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
@@ -60,6 +64,16 @@ int mg_cmd_run(int argc, char **argv) {
       return 0;
     } else if (mg_cli_opt(argc, argv, &i, "-o", &v, &bad)) {
       out = v;
+    } else if (mg_cli_opt(argc, argv, &i, "--record", &v, &bad)) {
+      record = v;
+    } else if (mg_cli_opt(argc, argv, &i, "--record-every", &v, &bad)) {
+      double n;
+      if (!mg_cli_double("run", "--record-every", v, &n)) return 2;
+      if (!(n >= 1 && n <= 1e9 && n == (int)n)) {
+        fprintf(stderr, "maglev run: --record-every must be an integer >= 1, got '%s'\n", v);
+        return 2;
+      }
+      record_every = (int)n;
     } else if (!strcmp(argv[i], "--quiet")) {
       quiet = 1;
     } else if (!strcmp(argv[i], "--no-analysis")) {
@@ -90,6 +104,8 @@ int mg_cmd_run(int argc, char **argv) {
   mg_run_opts opts = mg_run_opts_default();
   opts.out_dir = out;
   opts.analyze = analyze;
+  opts.record_path = record;
+  opts.record_every = record_every;
   if (!quiet && isatty(2)) opts.progress = progress;
   mg_run_result res;
   mg_diag d = {0};
@@ -109,6 +125,7 @@ int mg_cmd_run(int argc, char **argv) {
          res.wall > 0 ? (res.sim_time + scene.settle) / res.wall : 0, res.steps);
   printf("outputs: %s/ (timeseries.csv, summary.json, scene.yaml%s)\n", out,
          analyze ? ", spectrum.csv, spectrum.png" : "");
+  if (record) printf("recording: %s\n", record);
   return 0;
 }
 

@@ -17,6 +17,9 @@ static const mg_cli_command commands[] = {
     {"modes", mg_cmd_modes, "modal analysis of a car body's elastic model (eigen + ODE ring-down)"},
     {"calibrate", mg_cmd_calibrate, "fit E_end/E_mid of an elastic car to target bending frequencies"},
     {"em-curve", mg_cmd_emcurve, "EDS characteristic of one bogie: lift, drag, guidance, stiffness vs speed"},
+    {"replay", mg_cmd_replay, "step through a recorded run (HDF5): show, coils, forces, find, render"},
+    {"render", mg_cmd_render, "render a recorded frame to PNG or a time range to a video"},
+    {"render-modes", mg_cmd_render_modes, "draw a car body's bending mode (PNG) or animate it (video)"},
     {"help", NULL, "show this help"},
 };
 

@@ -11,6 +11,7 @@
 
 #include "maglev/json.h"
 #include "maglev/model.h"
+#include "maglev/record.h"
 #include "maglev/signal.h"
 #include "maglev/world.h"
 
@@ -160,6 +161,19 @@ mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *
     return mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot write: %s", strerror(errno));
   }
   write_header(ts, model->nbogie);
+  /* Recorded frames (HDF5): every record_every output samples, flushed in batches. */
+  mg_recorder *rec = NULL;
+  if (opts.record_path) {
+    const int every = opts.record_every >= 1 ? opts.record_every : 1;
+    rec = mg_recorder_create_world(opts.record_path, w, sc->dt * sc->output_every * every, 16, diag);
+    if (!rec) {
+      fclose(ts);
+      mg_world_destroy(w);
+      mg_model_destroy(model);
+      return MG_ERR_IO;
+    }
+  }
+  long nsample = 0;
 
   /* Settle, then the recorded window. */
   const char *error = NULL;
@@ -176,6 +190,15 @@ mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *
     if ((i + 1) % sc->output_every == 0) {
       write_row(ts, o);
       stats_add(&stt, o);
+      if (rec && nsample++ % (opts.record_every >= 1 ? opts.record_every : 1) == 0) {
+        mg_diag rd = {0};
+        if (mg_recorder_write_world(rec, w, &rd) != MG_OK) {
+          char buf[2048];
+          mg_log(MG_LOG_WARN, "recording stopped: %s", mg_diag_format(&rd, buf, sizeof buf));
+          mg_recorder_close(rec, "write error", NULL);
+          rec = NULL;
+        }
+      }
     }
     r.sim_time = o->t;
     if (opts.progress && now() - last_report > 0.2) {
@@ -189,6 +212,15 @@ mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *
     error = mg_world_error(w);
     mg_diag_set(diag, st, sc->path, 0, 0, "%s", error);
     r.failed = 1;
+  }
+  /* The failing state is the last frame (find nonfinite in replay); the file is closed cleanly. */
+  if (rec && st != MG_OK) mg_recorder_write_world(rec, w, NULL);
+  if (rec) {
+    mg_diag rd = {0};
+    if (mg_recorder_close(rec, error, &rd) != MG_OK) {
+      char buf[2048];
+      mg_log(MG_LOG_WARN, "recording: %s", mg_diag_format(&rd, buf, sizeof buf));
+    }
   }
   r.wall = now() - t0;
   if (opts.progress) opts.progress(r.sim_time, sc->duration, r.wall, r.steps, opts.progress_user);

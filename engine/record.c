@@ -1,0 +1,767 @@
+/* HDF5 recordings of a run: the frame writer (SWMR, flushed in batches) and the reader. */
+#define _POSIX_C_SOURCE 200809L
+#include "maglev/record.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <hdf5.h>
+
+#include "maglev/em.h"
+#include "maglev/scene.h"
+#include "maglev/world.h"
+
+#define FORMAT_NAME "maglev-record"
+#define FORMAT_VERSION 1
+#define STATUS_LEN 512
+
+/* ---- the per-frame series: one extendible dataset each ---- */
+
+enum { S_TIME, S_POS, S_QUAT, S_VEL, S_ANGVEL, S_OUT, S_FORCE, S_SC, S_NACT, S_GS, S_GC, S_COUNT };
+
+typedef struct series_info {
+  const char *name;
+  int rank;          /* without the frame dimension */
+  hsize_t inner[3];  /* sizes of the other dimensions */
+  int is_int;        /* int data (else double) */
+  int em_only;
+} series_info;
+
+static void series_table(const mg_record_layout *L, series_info s[S_COUNT]) {
+  const hsize_t nb = (hsize_t)L->nbody, ng = (hsize_t)L->nbogie;
+  const series_info t[S_COUNT] = {
+      {"time", 0, {0}, 0, 0},
+      {"body_pos", 2, {nb, 3}, 0, 0},
+      {"body_quat", 2, {nb, 4}, 0, 0},
+      {"body_vel", 2, {nb, 3}, 0, 0},
+      {"body_angvel", 2, {nb, 3}, 0, 0},
+      {"outputs", 1, {(hsize_t)L->noutput}, 0, 0},
+      {"bogie_force", 2, {ng, 4}, 0, 0},
+      {"sc_current", 2, {ng, (hsize_t)L->nsc}, 0, 1},
+      {"ground_nactive", 1, {ng}, 1, 1},
+      {"ground_s", 2, {ng, (hsize_t)L->nground}, 0, 1},
+      {"ground_current", 3, {ng, (hsize_t)L->nground, 4}, 0, 1},
+  };
+  memcpy(s, t, sizeof t);
+}
+
+static size_t series_elems(const series_info *s) {
+  size_t n = 1;
+  for (int k = 0; k < s->rank; k++) n *= (size_t)s->inner[k];
+  return n;
+}
+
+static void *series_buffer(const mg_record_frame *f, int i) {
+  switch (i) {
+  case S_TIME: return (void *)&f->t;
+  case S_POS: return f->pos;
+  case S_QUAT: return f->quat;
+  case S_VEL: return f->vel;
+  case S_ANGVEL: return f->angvel;
+  case S_OUT: return f->outputs;
+  case S_FORCE: return f->force;
+  case S_SC: return f->sc_current;
+  case S_NACT: return f->ground_nactive;
+  case S_GS: return f->ground_s;
+  default: return f->ground_current;
+  }
+}
+
+/* ---- frames ---- */
+
+mg_status mg_record_frame_alloc(mg_record_frame *f, const mg_record_layout *L) {
+  memset(f, 0, sizeof *f);
+  series_info s[S_COUNT];
+  series_table(L, s);
+  f->t = NAN;
+  for (int i = S_POS; i < S_COUNT; i++) {
+    if (s[i].em_only && !L->has_em) continue;
+    const size_t n = series_elems(&s[i]);
+    void *p = s[i].is_int ? (void *)calloc(n ? n : 1, sizeof(int)) : (void *)malloc((n ? n : 1) * sizeof(double));
+    if (!p) {
+      mg_record_frame_free(f);
+      return MG_ERR_NOMEM;
+    }
+    if (!s[i].is_int)
+      for (size_t k = 0; k < n; k++) ((double *)p)[k] = NAN;
+    switch (i) {
+    case S_POS: f->pos = p; break;
+    case S_QUAT: f->quat = p; break;
+    case S_VEL: f->vel = p; break;
+    case S_ANGVEL: f->angvel = p; break;
+    case S_OUT: f->outputs = p; break;
+    case S_FORCE: f->force = p; break;
+    case S_SC: f->sc_current = p; break;
+    case S_NACT: f->ground_nactive = p; break;
+    case S_GS: f->ground_s = p; break;
+    default: f->ground_current = p; break;
+    }
+  }
+  return MG_OK;
+}
+
+void mg_record_frame_free(mg_record_frame *f) {
+  if (!f) return;
+  free(f->pos);
+  free(f->quat);
+  free(f->vel);
+  free(f->angvel);
+  free(f->outputs);
+  free(f->force);
+  free(f->sc_current);
+  free(f->ground_nactive);
+  free(f->ground_s);
+  free(f->ground_current);
+  memset(f, 0, sizeof *f);
+}
+
+/* ---- HDF5 helpers (the caller has HDF5's automatic error printing switched off) ---- */
+
+/* Saves HDF5's automatic error printing and turns it off: library code prints nothing. */
+typedef struct quiet { H5E_auto2_t fn; void *data; } quiet;
+static quiet quiet_begin(void) {
+  quiet q;
+  H5Eget_auto2(H5E_DEFAULT, &q.fn, &q.data);
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  return q;
+}
+static void quiet_end(quiet q) { H5Eset_auto2(H5E_DEFAULT, q.fn, q.data); }
+
+static int attr_write(hid_t loc, const char *name, hid_t type, const void *val) {
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(loc, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
+  int ok = a >= 0 && H5Awrite(a, type, val) >= 0;
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(sp);
+  return ok;
+}
+static int attr_write_str(hid_t loc, const char *name, const char *val) {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, strlen(val) + 1);
+  int ok = attr_write(loc, name, t, val);
+  H5Tclose(t);
+  return ok;
+}
+static int attr_read(hid_t loc, const char *name, hid_t type, void *val) {
+  if (H5Aexists(loc, name) <= 0) return 0;
+  hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+  int ok = a >= 0 && H5Aread(a, type, val) >= 0;
+  if (a >= 0) H5Aclose(a);
+  return ok;
+}
+static int attr_read_str(hid_t loc, const char *name, char *buf, size_t size) {
+  if (H5Aexists(loc, name) <= 0) return 0;
+  hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+  if (a < 0) return 0;
+  hid_t ft = H5Aget_type(a);
+  int ok = 0;
+  if (H5Tget_class(ft) == H5T_STRING && !H5Tis_variable_str(ft)) {
+    size_t n = H5Tget_size(ft);
+    char *tmp = calloc(n + 1, 1);
+    hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, n);
+    if (tmp && H5Aread(a, mt, tmp) >= 0) {
+      snprintf(buf, size, "%s", tmp);
+      ok = 1;
+    }
+    H5Tclose(mt);
+    free(tmp);
+  }
+  H5Tclose(ft);
+  H5Aclose(a);
+  return ok;
+}
+
+/* A fixed-length string dataset of n strings of `len` bytes each (n = 0: scalar). */
+static int write_strings(hid_t fid, const char *name, const char *data, size_t len, hsize_t n) {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, len);
+  hid_t sp = n ? H5Screate_simple(1, &n, NULL) : H5Screate(H5S_SCALAR);
+  hid_t d = H5Dcreate2(fid, name, t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  int ok = d >= 0 && H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0;
+  if (d >= 0) H5Dclose(d);
+  H5Sclose(sp);
+  H5Tclose(t);
+  return ok;
+}
+
+/* Reads a fixed-length string dataset into a new buffer of n x len bytes (n=1 for a scalar). */
+static char *read_strings(hid_t fid, const char *name, size_t *len, hsize_t *n) {
+  if (H5Lexists(fid, name, H5P_DEFAULT) <= 0) return NULL;
+  hid_t d = H5Dopen2(fid, name, H5P_DEFAULT);
+  if (d < 0) return NULL;
+  hid_t ft = H5Dget_type(d), sp = H5Dget_space(d);
+  char *buf = NULL;
+  if (H5Tget_class(ft) == H5T_STRING && !H5Tis_variable_str(ft)) {
+    *len = H5Tget_size(ft);
+    int rank = H5Sget_simple_extent_ndims(sp);
+    hsize_t dims[1] = {1};
+    if (rank == 1) H5Sget_simple_extent_dims(sp, dims, NULL);
+    *n = rank == 0 ? 1 : dims[0];
+    hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, *len);
+    buf = calloc((size_t)(*n * *len + 1), 1);
+    if (buf && (rank > 1 || H5Dread(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) < 0)) {
+      free(buf);
+      buf = NULL;
+    }
+    H5Tclose(mt);
+  }
+  H5Tclose(ft);
+  H5Sclose(sp);
+  H5Dclose(d);
+  return buf;
+}
+
+/* ---- writer ---- */
+
+struct mg_recorder {
+  hid_t fid;
+  hid_t ds[S_COUNT];
+  hid_t mspace[S_COUNT]; /* memory space of one frame per series (created once) */
+  hid_t status_ds, status_type;
+  series_info s[S_COUNT];
+  mg_record_layout L;
+  long nframes;
+  int flush_every, since_flush;
+  double last_flush;      /* wall clock of the last flush [s] */
+  mg_record_layout wl;    /* mg_recorder_create_world: the world's layout (names owned) */
+  mg_record_frame wf;     /* ... and its frame buffer */
+  int have_world;
+  char path[MG_PATH_MAX];
+};
+
+static double wall_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static mg_status rec_fail(mg_recorder *r, mg_diag *diag, const char *what) {
+  return mg_diag_set(diag, MG_ERR_IO, r->path, 0, 0, "cannot write the recording (%s)", what);
+}
+
+mg_recorder *mg_recorder_create(const char *path, const mg_record_layout *L, int flush_every,
+                                mg_diag *diag) {
+  /* Check that the path is writable first: gives the system's reason (HDF5's is vaguer). */
+  FILE *probe = fopen(path, "wb");
+  if (!probe) {
+    mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot create the recording: %s", strerror(errno));
+    return NULL;
+  }
+  fclose(probe);
+  mg_recorder *r = calloc(1, sizeof *r);
+  if (!r) {
+    mg_diag_set(diag, MG_ERR_NOMEM, path, 0, 0, "out of memory");
+    return NULL;
+  }
+  snprintf(r->path, sizeof r->path, "%s", path);
+  r->flush_every = flush_every >= 1 ? flush_every : 1;
+  r->L = *L;
+  r->fid = -1;
+  r->last_flush = wall_now();
+  for (int i = 0; i < S_COUNT; i++) r->ds[i] = r->mspace[i] = -1;
+  r->status_ds = r->status_type = -1;
+  series_table(L, r->s);
+  quiet q = quiet_begin();
+  int ok = 1;
+
+  /* SWMR needs the latest file format; it keeps the file consistent at every moment. */
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+  r->fid = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
+  if (r->fid < 0) ok = 0;
+
+  /* Attributes and the fixed datasets (all objects must exist before SWMR write starts). */
+  if (ok) {
+    const int fv = FORMAT_VERSION;
+    ok = attr_write_str(r->fid, "format", FORMAT_NAME) &&
+         attr_write(r->fid, "format_version", H5T_NATIVE_INT, &fv) &&
+         attr_write_str(r->fid, "version", L->version[0] ? L->version : mg_version()) &&
+         attr_write_str(r->fid, "scene_name", L->scene_name) &&
+         attr_write(r->fid, "dt", H5T_NATIVE_DOUBLE, &L->dt) &&
+         attr_write(r->fid, "frame_dt", H5T_NATIVE_DOUBLE, &L->frame_dt) &&
+         attr_write(r->fid, "nbody", H5T_NATIVE_INT, &L->nbody) &&
+         attr_write(r->fid, "nbogie", H5T_NATIVE_INT, &L->nbogie) &&
+         attr_write(r->fid, "nsc", H5T_NATIVE_INT, &L->nsc) &&
+         attr_write(r->fid, "nground", H5T_NATIVE_INT, &L->nground) &&
+         attr_write(r->fid, "has_em", H5T_NATIVE_INT, &L->has_em);
+  }
+  if (ok) {
+    const char *yaml = L->scene_yaml ? L->scene_yaml : "";
+    ok = write_strings(r->fid, "scene_yaml", yaml, strlen(yaml) + 1, 0) &&
+         write_strings(r->fid, "body_names", (const char *)L->body_names, MG_RECORD_NAME_MAX,
+                       (hsize_t)L->nbody) &&
+         write_strings(r->fid, "output_names", (const char *)L->output_names, MG_RECORD_NAME_MAX,
+                       (hsize_t)L->noutput);
+  }
+  if (ok) {
+    char st[STATUS_LEN] = "running";
+    r->status_type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(r->status_type, STATUS_LEN);
+    hid_t sp = H5Screate(H5S_SCALAR);
+    r->status_ds = H5Dcreate2(r->fid, "status", r->status_type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    ok = r->status_ds >= 0 && H5Dwrite(r->status_ds, r->status_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, st) >= 0;
+    H5Sclose(sp);
+  }
+
+  /* The per-frame series: first dimension unlimited, chunks of about 32 KiB (at least 1 frame). */
+  for (int i = 0; ok && i < S_COUNT; i++) {
+    const series_info *s = &r->s[i];
+    if (s->em_only && !L->has_em) continue;
+    hsize_t dims[4] = {0}, maxd[4] = {H5S_UNLIMITED}, chunk[4] = {1}, one[4] = {1};
+    const size_t elem = series_elems(s);
+    hsize_t cf = (hsize_t)(4096 / (elem ? elem : 1));
+    chunk[0] = cf < 1 ? 1 : (cf > 1024 ? 1024 : cf);
+    for (int k = 0; k < s->rank; k++) {
+      dims[k + 1] = maxd[k + 1] = chunk[k + 1] = one[k + 1] = s->inner[k];
+    }
+    hid_t sp = H5Screate_simple(s->rank + 1, dims, maxd);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, s->rank + 1, chunk);
+    if (!s->is_int) {
+      const double nan = NAN;
+      H5Pset_fill_value(dcpl, H5T_NATIVE_DOUBLE, &nan);
+    }
+    r->ds[i] = H5Dcreate2(r->fid, s->name, s->is_int ? H5T_NATIVE_INT : H5T_NATIVE_DOUBLE, sp,
+                          H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    r->mspace[i] = H5Screate_simple(s->rank + 1, one, NULL);
+    H5Pclose(dcpl);
+    H5Sclose(sp);
+    if (r->ds[i] < 0 || r->mspace[i] < 0) ok = 0;
+  }
+  if (ok && H5Fstart_swmr_write(r->fid) < 0) ok = 0;
+  quiet_end(q);
+  if (!ok) {
+    mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot create the HDF5 recording");
+    mg_recorder_close(r, NULL, NULL);
+    return NULL;
+  }
+  /* Keep private copies of what the layout points to. */
+  r->L.body_names = NULL;
+  r->L.output_names = NULL;
+  r->L.scene_yaml = NULL;
+  return r;
+}
+
+mg_status mg_recorder_write(mg_recorder *r, const mg_record_frame *f, mg_diag *diag) {
+  quiet q = quiet_begin();
+  int ok = 1;
+  for (int i = 0; ok && i < S_COUNT; i++) {
+    if (r->ds[i] < 0) continue;
+    const series_info *s = &r->s[i];
+    hsize_t dims[4] = {(hsize_t)r->nframes + 1}, start[4] = {(hsize_t)r->nframes}, count[4] = {1};
+    for (int k = 0; k < s->rank; k++) {
+      dims[k + 1] = count[k + 1] = s->inner[k];
+      start[k + 1] = 0;
+    }
+    if (H5Dset_extent(r->ds[i], dims) < 0) {
+      ok = 0;
+      break;
+    }
+    hid_t fs = H5Dget_space(r->ds[i]);
+    ok = fs >= 0 && H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
+         H5Dwrite(r->ds[i], s->is_int ? H5T_NATIVE_INT : H5T_NATIVE_DOUBLE, r->mspace[i], fs,
+                  H5P_DEFAULT, series_buffer(f, i)) >= 0;
+    if (fs >= 0) H5Sclose(fs);
+  }
+  quiet_end(q);
+  if (!ok) return rec_fail(r, diag, "frame");
+  r->nframes++;
+  /* Flush in batches: a few frames of HDF5 metadata per flush, at least twice a second. */
+  if (++r->since_flush >= r->flush_every || wall_now() - r->last_flush > 0.5)
+    return mg_recorder_flush(r, diag);
+  return MG_OK;
+}
+
+mg_status mg_recorder_flush(mg_recorder *r, mg_diag *diag) {
+  r->since_flush = 0;
+  r->last_flush = wall_now();
+  quiet q = quiet_begin();
+  herr_t e = H5Fflush(r->fid, H5F_SCOPE_LOCAL);
+  quiet_end(q);
+  return e < 0 ? rec_fail(r, diag, "flush") : MG_OK;
+}
+
+long mg_recorder_frames(const mg_recorder *r) { return r->nframes; }
+
+mg_status mg_recorder_close(mg_recorder *r, const char *error, mg_diag *diag) {
+  if (!r) return MG_OK;
+  quiet q = quiet_begin();
+  int ok = 1;
+  if (r->status_ds >= 0) {
+    char st[STATUS_LEN] = {0};
+    if (error)
+      snprintf(st, sizeof st, "failed: %s", error);
+    else
+      snprintf(st, sizeof st, "ok");
+    ok = H5Dwrite(r->status_ds, r->status_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, st) >= 0;
+    H5Dclose(r->status_ds);
+  }
+  if (r->status_type >= 0) H5Tclose(r->status_type);
+  for (int i = 0; i < S_COUNT; i++) {
+    if (r->ds[i] >= 0) H5Dclose(r->ds[i]);
+    if (r->mspace[i] >= 0) H5Sclose(r->mspace[i]);
+  }
+  if (r->fid >= 0 && H5Fclose(r->fid) < 0) ok = 0;
+  quiet_end(q);
+  mg_status st = ok ? MG_OK : rec_fail(r, diag, "close");
+  mg_record_layout_free(&r->wl);
+  mg_record_frame_free(&r->wf);
+  free(r);
+  return st;
+}
+
+/* ---- layout and frames of a world ---- */
+
+static const char *const out_base[] = {"t", "acc_vertical", "acc_lateral", "disp_vertical",
+                                       "disp_lateral", "speed"};
+
+mg_status mg_record_layout_from_world(const mg_world *w, const char *scene_yaml, double frame_dt,
+                                      mg_record_layout *L, mg_diag *diag) {
+  memset(L, 0, sizeof *L);
+  const mg_model *m = mg_world_model(w);
+  L->nbody = mg_world_body_count(w);
+  L->nbogie = m->nbogie;
+  L->noutput = 6 + 4 * m->nbogie;
+  L->has_em = mg_world_em(w) != NULL;
+  L->nsc = L->has_em ? 2 * m->scene.em.sc_per_side : 0;
+  L->nground = L->has_em ? MG_RECORD_NGROUND : 0;
+  L->dt = m->scene.dt;
+  L->frame_dt = frame_dt;
+  snprintf(L->scene_name, sizeof L->scene_name, "%s", m->scene.name);
+  snprintf(L->version, sizeof L->version, "%s", mg_version());
+  L->scene_yaml = scene_yaml;
+  L->body_names = calloc((size_t)L->nbody + 1, sizeof *L->body_names);
+  L->output_names = calloc((size_t)L->noutput, sizeof *L->output_names);
+  if (!L->body_names || !L->output_names) {
+    mg_record_layout_free(L);
+    return mg_diag_set(diag, MG_ERR_NOMEM, "", 0, 0, "out of memory");
+  }
+  for (int i = 0; i < L->nbody; i++)
+    snprintf(L->body_names[i], MG_RECORD_NAME_MAX, "%s", mg_world_body_name(w, i));
+  for (int k = 0; k < 6; k++) snprintf(L->output_names[k], MG_RECORD_NAME_MAX, "%s", out_base[k]);
+  const int nb = m->nbogie;
+  for (int b = 0; b < nb; b++) {
+    snprintf(L->output_names[6 + 2 * b], MG_RECORD_NAME_MAX, "b%d_heave", b + 1);
+    snprintf(L->output_names[7 + 2 * b], MG_RECORD_NAME_MAX, "b%d_sway", b + 1);
+    snprintf(L->output_names[6 + 2 * nb + 2 * b], MG_RECORD_NAME_MAX, "b%d_force_z", b + 1);
+    snprintf(L->output_names[7 + 2 * nb + 2 * b], MG_RECORD_NAME_MAX, "b%d_force_y", b + 1);
+  }
+  return MG_OK;
+}
+
+void mg_record_layout_free(mg_record_layout *L) {
+  if (!L) return;
+  free(L->body_names);
+  free(L->output_names);
+  L->body_names = NULL;
+  L->output_names = NULL;
+}
+
+void mg_record_frame_from_world(const mg_world *w, const mg_record_layout *L, mg_record_frame *f) {
+  f->t = mg_world_time(w);
+  for (int i = 0; i < L->nbody; i++) {
+    dBodyID b = mg_world_body(w, i);
+    const dReal *p = dBodyGetPosition(b), *q = dBodyGetQuaternion(b), *v = dBodyGetLinearVel(b),
+                *a = dBodyGetAngularVel(b);
+    for (int k = 0; k < 3; k++) {
+      f->pos[3 * i + k] = p[k];
+      f->vel[3 * i + k] = v[k];
+      f->angvel[3 * i + k] = a[k];
+    }
+    for (int k = 0; k < 4; k++) f->quat[4 * i + k] = q[k];
+  }
+  const mg_outputs *o = mg_world_outputs(w);
+  const int nb = L->nbogie;
+  double *out = f->outputs;
+  out[0] = o->t;
+  out[1] = o->acc_vertical;
+  out[2] = o->acc_lateral;
+  out[3] = o->disp_vertical;
+  out[4] = o->disp_lateral;
+  out[5] = o->speed;
+  for (int b = 0; b < nb; b++) {
+    out[6 + 2 * b] = o->bogie_heave[b];
+    out[7 + 2 * b] = o->bogie_sway[b];
+    out[6 + 2 * nb + 2 * b] = o->bogie_force_z[b];
+    out[7 + 2 * nb + 2 * b] = o->bogie_force_y[b];
+  }
+  mg_em *em = mg_world_em(w);
+  for (int b = 0; b < nb; b++) {
+    double *F = f->force + 4 * b;
+    mg_em_bogie_info info;
+    if (em && mg_em_bogie_info_get(em, b, &info) == 0) {
+      F[0] = info.lift;
+      F[1] = info.guidance;
+      F[2] = info.drag;
+      F[3] = info.thrust;
+    } else {
+      F[0] = o->bogie_force_z[b];
+      F[1] = o->bogie_force_y[b];
+      F[2] = F[3] = NAN;
+    }
+  }
+  if (!L->has_em || !em) return;
+  for (int b = 0; b < nb; b++) {
+    const double *sc = mg_em_sc_currents(em, b);
+    for (int k = 0; k < L->nsc; k++) f->sc_current[b * L->nsc + k] = sc ? sc[k] : NAN;
+    double *gs = f->ground_s + (size_t)b * L->nground;
+    double *gc = f->ground_current + (size_t)b * L->nground * 4;
+    int n = mg_em_ground_currents(em, b, L->nground, gs, gc);
+    if (n < 0) n = 0;
+    if (n > L->nground) n = L->nground;
+    f->ground_nactive[b] = n;
+    for (int k = n; k < L->nground; k++) {
+      gs[k] = NAN;
+      for (int j = 0; j < 4; j++) gc[4 * k + j] = NAN;
+    }
+  }
+}
+
+mg_recorder *mg_recorder_create_world(const char *path, const mg_world *w, double frame_dt,
+                                      int flush_every, mg_diag *diag) {
+  /* The resolved scene as text. */
+  char *yaml = NULL;
+  size_t ylen = 0;
+  FILE *mem = open_memstream(&yaml, &ylen);
+  if (!mem) {
+    mg_diag_set(diag, MG_ERR_NOMEM, path, 0, 0, "out of memory");
+    return NULL;
+  }
+  mg_scene_write(mem, &mg_world_model(w)->scene);
+  fclose(mem);
+  mg_record_layout L;
+  if (mg_record_layout_from_world(w, yaml, frame_dt, &L, diag) != MG_OK) {
+    free(yaml);
+    return NULL;
+  }
+  mg_recorder *r = mg_recorder_create(path, &L, flush_every, diag);
+  free(yaml);
+  if (!r || mg_record_frame_alloc(&r->wf, &L) != MG_OK) {
+    mg_record_layout_free(&L);
+    if (r) mg_diag_set(diag, MG_ERR_NOMEM, path, 0, 0, "out of memory");
+    mg_recorder_close(r, "out of memory", NULL);
+    return NULL;
+  }
+  r->wl = L;
+  r->wl.scene_yaml = NULL;
+  r->have_world = 1;
+  return r;
+}
+
+mg_status mg_recorder_write_world(mg_recorder *r, const mg_world *w, mg_diag *diag) {
+  MG_ASSERT(r->have_world, "mg_recorder_write_world needs a recorder from mg_recorder_create_world");
+  mg_record_frame_from_world(w, &r->wl, &r->wf);
+  return mg_recorder_write(r, &r->wf, diag);
+}
+
+/* ---- reader ---- */
+
+struct mg_recording {
+  hid_t fid;
+  hid_t ds[S_COUNT];
+  series_info s[S_COUNT];
+  mg_record_layout L;
+  char *yaml;
+  long nframes;
+  double *times;
+  mg_record_frame frame;
+  char status[STATUS_LEN];
+};
+
+void mg_recording_close(mg_recording *rec) {
+  if (!rec) return;
+  quiet q = quiet_begin();
+  for (int i = 0; i < S_COUNT; i++)
+    if (rec->ds[i] >= 0) H5Dclose(rec->ds[i]);
+  if (rec->fid >= 0) H5Fclose(rec->fid);
+  quiet_end(q);
+  mg_record_layout_free(&rec->L);
+  mg_record_frame_free(&rec->frame);
+  free(rec->yaml);
+  free(rec->times);
+  free(rec);
+}
+
+/* Copies n fixed-length strings (len bytes each) into name slots. */
+static void copy_names(char (*dst)[MG_RECORD_NAME_MAX], const char *src, size_t len, int n) {
+  for (int i = 0; i < n; i++) {
+    size_t l = len < MG_RECORD_NAME_MAX - 1 ? len : MG_RECORD_NAME_MAX - 1;
+    memcpy(dst[i], src + (size_t)i * len, l);
+    dst[i][l] = 0;
+  }
+}
+
+static mg_recording *open_fail(mg_recording *rec, quiet q, mg_diag *diag, const char *path,
+                               const char *fmt, const char *what) {
+  quiet_end(q);
+  mg_diag_set(diag, MG_ERR_INPUT, path, 0, 0, fmt, what);
+  mg_recording_close(rec);
+  return NULL;
+}
+
+mg_recording *mg_recording_open(const char *path, mg_diag *diag) {
+  FILE *probe = fopen(path, "rb");
+  if (!probe) {
+    mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot open the recording: %s", strerror(errno));
+    return NULL;
+  }
+  fclose(probe);
+  mg_recording *rec = calloc(1, sizeof *rec);
+  if (!rec) {
+    mg_diag_set(diag, MG_ERR_NOMEM, path, 0, 0, "out of memory");
+    return NULL;
+  }
+  rec->fid = -1;
+  for (int i = 0; i < S_COUNT; i++) rec->ds[i] = -1;
+  quiet q = quiet_begin();
+  if (H5Fis_hdf5(path) <= 0)
+    return open_fail(rec, q, diag, path, "%s", "not an HDF5 file (not a maglev recording)");
+  /* SWMR read: also opens a file whose writer was killed (its superblock still says "open for
+   * writing"); a file without SWMR support opens the ordinary way. */
+  rec->fid = H5Fopen(path, H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+  if (rec->fid < 0) rec->fid = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (rec->fid < 0)
+    return open_fail(rec, q, diag, path, "%s", "HDF5 cannot open the file (truncated or corrupt)");
+  char fmt[64] = "";
+  int fv = 0;
+  if (!attr_read_str(rec->fid, "format", fmt, sizeof fmt) || strcmp(fmt, FORMAT_NAME) != 0)
+    return open_fail(rec, q, diag, path, "%s", "an HDF5 file but not a maglev recording (no format attribute)");
+  if (!attr_read(rec->fid, "format_version", H5T_NATIVE_INT, &fv) || fv != FORMAT_VERSION)
+    return open_fail(rec, q, diag, path, "%s", "unsupported recording format version");
+  mg_record_layout *L = &rec->L;
+  int ok = attr_read(rec->fid, "nbody", H5T_NATIVE_INT, &L->nbody) &&
+           attr_read(rec->fid, "nbogie", H5T_NATIVE_INT, &L->nbogie) &&
+           attr_read(rec->fid, "nsc", H5T_NATIVE_INT, &L->nsc) &&
+           attr_read(rec->fid, "nground", H5T_NATIVE_INT, &L->nground) &&
+           attr_read(rec->fid, "has_em", H5T_NATIVE_INT, &L->has_em) &&
+           attr_read(rec->fid, "dt", H5T_NATIVE_DOUBLE, &L->dt) &&
+           attr_read(rec->fid, "frame_dt", H5T_NATIVE_DOUBLE, &L->frame_dt);
+  attr_read_str(rec->fid, "scene_name", L->scene_name, sizeof L->scene_name);
+  attr_read_str(rec->fid, "version", L->version, sizeof L->version);
+  if (!ok || L->nbody < 1 || L->nbody > 100000 || L->nbogie < 0 || L->nbogie > MG_MAX_CARS + 1 ||
+      L->nsc < 0 || L->nsc > 1000 || L->nground < 0 || L->nground > 100000)
+    return open_fail(rec, q, diag, path, "%s", "damaged recording: missing or bad layout attributes");
+
+  /* Names and the scene. */
+  size_t len = 0;
+  hsize_t n = 0;
+  char *names = read_strings(rec->fid, "body_names", &len, &n);
+  if (!names || (int)n != L->nbody) {
+    free(names);
+    return open_fail(rec, q, diag, path, "%s", "damaged recording: bad body_names");
+  }
+  L->body_names = calloc((size_t)L->nbody, sizeof *L->body_names);
+  if (L->body_names) copy_names(L->body_names, names, len, L->nbody);
+  free(names);
+  names = read_strings(rec->fid, "output_names", &len, &n);
+  if (!names || n < 1 || n > 1000) {
+    free(names);
+    return open_fail(rec, q, diag, path, "%s", "damaged recording: bad output_names");
+  }
+  L->noutput = (int)n;
+  L->output_names = calloc((size_t)L->noutput, sizeof *L->output_names);
+  if (L->output_names) copy_names(L->output_names, names, len, L->noutput);
+  free(names);
+  rec->yaml = read_strings(rec->fid, "scene_yaml", &len, &n);
+  L->scene_yaml = rec->yaml ? rec->yaml : "";
+  char *st = read_strings(rec->fid, "status", &len, &n);
+  snprintf(rec->status, sizeof rec->status, "%s", st ? st : "unknown");
+  free(st);
+  if (!L->body_names || !L->output_names || mg_record_frame_alloc(&rec->frame, L) != MG_OK)
+    return open_fail(rec, q, diag, path, "%s", "out of memory");
+
+  /* The series: the frame count is the smallest extent (a killed writer may have extended some
+   * series of its last, unflushed frame only). */
+  series_table(L, rec->s);
+  rec->nframes = -1;
+  for (int i = 0; i < S_COUNT; i++) {
+    const series_info *s = &rec->s[i];
+    if (s->em_only && !L->has_em) continue;
+    if (H5Lexists(rec->fid, s->name, H5P_DEFAULT) <= 0 ||
+        (rec->ds[i] = H5Dopen2(rec->fid, s->name, H5P_DEFAULT)) < 0)
+      return open_fail(rec, q, diag, path, "damaged recording: no dataset '%s'", s->name);
+    hid_t sp = H5Dget_space(rec->ds[i]);
+    hsize_t dims[4] = {0};
+    const int rank = H5Sget_simple_extent_ndims(sp);
+    if (rank == s->rank + 1) H5Sget_simple_extent_dims(sp, dims, NULL);
+    H5Sclose(sp);
+    int shape_ok = rank == s->rank + 1;
+    for (int k = 0; shape_ok && k < s->rank; k++) shape_ok = dims[k + 1] == s->inner[k];
+    if (!shape_ok) return open_fail(rec, q, diag, path, "damaged recording: dataset '%s' has the wrong shape", s->name);
+    if (rec->nframes < 0 || (long)dims[0] < rec->nframes) rec->nframes = (long)dims[0];
+  }
+  rec->times = malloc(((size_t)rec->nframes + 1) * sizeof *rec->times);
+  if (!rec->times) return open_fail(rec, q, diag, path, "%s", "out of memory");
+  if (rec->nframes > 0) {
+    hid_t fs = H5Dget_space(rec->ds[S_TIME]);
+    hsize_t start = 0, count = (hsize_t)rec->nframes;
+    hid_t ms = H5Screate_simple(1, &count, NULL);
+    int rok = H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, NULL, &count, NULL) >= 0 &&
+              H5Dread(rec->ds[S_TIME], H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, rec->times) >= 0;
+    H5Sclose(ms);
+    H5Sclose(fs);
+    if (!rok) return open_fail(rec, q, diag, path, "%s", "damaged recording: cannot read the frame times (truncated?)");
+  }
+  quiet_end(q);
+  return rec;
+}
+
+const mg_record_layout *mg_recording_layout(const mg_recording *rec) { return &rec->L; }
+long mg_recording_frame_count(const mg_recording *rec) { return rec->nframes; }
+const char *mg_recording_status(const mg_recording *rec) { return rec->status; }
+const double *mg_recording_times(const mg_recording *rec) { return rec->times; }
+
+const mg_record_frame *mg_recording_read(mg_recording *rec, long k, mg_diag *diag) {
+  if (k < 0 || k >= rec->nframes) {
+    mg_diag_set(diag, MG_ERR_INPUT, "", 0, 0, "frame %ld is out of range (the recording has %ld frames: 0..%ld)",
+                k, rec->nframes, rec->nframes - 1);
+    return NULL;
+  }
+  quiet q = quiet_begin();
+  int ok = 1;
+  for (int i = 0; ok && i < S_COUNT; i++) {
+    if (rec->ds[i] < 0) continue;
+    const series_info *s = &rec->s[i];
+    hsize_t start[4] = {(hsize_t)k}, count[4] = {1};
+    for (int j = 0; j < s->rank; j++) count[j + 1] = s->inner[j];
+    hid_t fs = H5Dget_space(rec->ds[i]);
+    hid_t ms = H5Screate_simple(s->rank + 1, count, NULL);
+    ok = H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
+         H5Dread(rec->ds[i], s->is_int ? H5T_NATIVE_INT : H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT,
+                 series_buffer(&rec->frame, i)) >= 0;
+    H5Sclose(ms);
+    H5Sclose(fs);
+  }
+  quiet_end(q);
+  if (!ok) {
+    mg_diag_set(diag, MG_ERR_INPUT, "", 0, 0, "cannot read frame %ld (damaged recording)", k);
+    return NULL;
+  }
+  return &rec->frame;
+}
+
+long mg_recording_find_time(const mg_recording *rec, double t) {
+  long best = 0;
+  for (long k = 1; k < rec->nframes; k++)
+    if (fabs(rec->times[k] - t) < fabs(rec->times[best] - t)) best = k;
+  return best;
+}
+
+int mg_recording_find_body(const mg_recording *rec, const char *name) {
+  for (int i = 0; i < rec->L.nbody; i++)
+    if (!strcmp(rec->L.body_names[i], name)) return i;
+  return -1;
+}
+
+int mg_recording_find_output(const mg_recording *rec, const char *name) {
+  for (int i = 0; i < rec->L.noutput; i++)
+    if (!strcmp(rec->L.output_names[i], name)) return i;
+  return -1;
+}

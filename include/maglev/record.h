@@ -1,0 +1,142 @@
+/* Recorded frames of a run in an HDF5 file: an incremental, crash-tolerant writer and a reader. */
+#ifndef MAGLEV_RECORD_H
+#define MAGLEV_RECORD_H
+
+#include "maglev/base.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+struct mg_world;
+
+/* File layout (format "maglev-record", format_version 1; see docs/replay.md):
+ *   root attributes  format, format_version, version (maglev), scene_name, dt [s] (time step),
+ *                    frame_dt [s] (nominal time between frames), nbody, nbogie, nsc, nground, has_em
+ *   /scene_yaml      the resolved scene (mg_scene_write), a scalar string
+ *   /body_names      nbody fixed-length strings ("bogie1", "car2.node18", ...)
+ *   /output_names    noutput strings: the columns of timeseries.csv (t, acc_vertical, ...)
+ *   /status          "running" while written, then "ok" or "failed: MESSAGE" at close
+ *   per frame (first dimension unlimited, chunked, appended frame by frame):
+ *   /time [n]        simulated time [s]
+ *   /body_pos [n x nbody x 3], /body_quat [n x nbody x 4] (w, x, y, z as ODE),
+ *   /body_vel [n x nbody x 3] [m/s], /body_angvel [n x nbody x 3] [rad/s]   world frame
+ *   /outputs [n x noutput]         mg_outputs in timeseries.csv order
+ *   /bogie_force [n x nbogie x 4]  lift (track up), guidance (track left), drag, thrust [N]
+ *                                  (linear levitation: drag and thrust are NaN)
+ *   has_em only: /sc_current [n x nbogie x nsc] [A], /ground_nactive [n x nbogie],
+ *                /ground_s [n x nbogie x nground] [m], /ground_current [n x nbogie x nground x 4]
+ *                [A] (loops left upper, left lower, right upper, right lower), padded with NaN. */
+
+#define MG_RECORD_NAME_MAX 32  /* body and output names, terminating NUL included */
+#define MG_RECORD_NGROUND 64   /* active ground units stored per bogie and frame */
+
+/* The fixed shape of a recording (what every frame holds). */
+typedef struct mg_record_layout {
+  int nbody;             /* bodies per frame */
+  int nbogie;
+  int noutput;           /* output columns */
+  int has_em;            /* 1: SC and ground-coil currents are recorded */
+  int nsc;               /* SC coils per bogie (has_em) */
+  int nground;           /* ground units per bogie and frame (has_em; MG_RECORD_NGROUND) */
+  double dt;             /* simulation time step [s] */
+  double frame_dt;       /* nominal time between frames [s] */
+  char (*body_names)[MG_RECORD_NAME_MAX];   /* [nbody] */
+  char (*output_names)[MG_RECORD_NAME_MAX]; /* [noutput] */
+  char scene_name[64];
+  char version[32];      /* maglev version that wrote the file */
+  const char *scene_yaml; /* the resolved scene text */
+} mg_record_layout;
+
+/* One frame; every array has the layout's sizes (see the file layout above). */
+typedef struct mg_record_frame {
+  double t;              /* [s] */
+  double *pos;           /* [nbody x 3] world [m] */
+  double *quat;          /* [nbody x 4] w, x, y, z */
+  double *vel;           /* [nbody x 3] [m/s] */
+  double *angvel;        /* [nbody x 3] [rad/s] */
+  double *outputs;       /* [noutput] */
+  double *force;         /* [nbogie x 4] lift, guidance, drag, thrust [N] */
+  double *sc_current;    /* [nbogie x nsc] [A] (has_em) */
+  int *ground_nactive;   /* [nbogie] (has_em) */
+  double *ground_s;      /* [nbogie x nground] [m] (has_em) */
+  double *ground_current;/* [nbogie x nground x 4] [A] (has_em) */
+} mg_record_frame;
+
+/* Allocates a frame's arrays for a layout (NaN-filled). Returns MG_OK or MG_ERR_NOMEM. */
+mg_status mg_record_frame_alloc(mg_record_frame *f, const mg_record_layout *L);
+void mg_record_frame_free(mg_record_frame *f); /* frees the arrays; zeroed f is a no-op */
+
+/* ---- writer ---- */
+
+typedef struct mg_recorder mg_recorder;
+
+/* Creates `path` (overwritten) for frames of layout L (copied; names and scene_yaml are copied
+ * too) and switches the file to SWMR write mode, so that a writer killed at any moment leaves a
+ * file that reads up to its last flushed frame. `flush_every` frames are buffered by HDF5
+ * between flushes (>= 1). Returns NULL and fills diag (MG_ERR_IO naming the path) when the file
+ * cannot be created. */
+mg_recorder *mg_recorder_create(const char *path, const mg_record_layout *L, int flush_every,
+                                mg_diag *diag);
+/* Appends one frame (arrays as the layout). Returns MG_OK or MG_ERR_IO. */
+mg_status mg_recorder_write(mg_recorder *r, const mg_record_frame *f, mg_diag *diag);
+/* Flushes everything written so far to the file. Returns MG_OK or MG_ERR_IO. */
+mg_status mg_recorder_flush(mg_recorder *r, mg_diag *diag);
+/* Number of frames written so far. */
+long mg_recorder_frames(const mg_recorder *r);
+/* Writes the status ("ok" when error is NULL, else "failed: error"), flushes, closes and frees.
+ * NULL is a no-op returning MG_OK. Returns MG_ERR_IO if the final flush failed. */
+mg_status mg_recorder_close(mg_recorder *r, const char *error, mg_diag *diag);
+
+/* Layout of a world's recording (body names, outputs, EM sizes); scene_yaml is taken as given
+ * (not copied; may be NULL). The names are malloc'd: free with mg_record_layout_free. */
+mg_status mg_record_layout_from_world(const struct mg_world *w, const char *scene_yaml,
+                                      double frame_dt, mg_record_layout *L, mg_diag *diag);
+void mg_record_layout_free(mg_record_layout *L); /* frees the name arrays only */
+/* Fills a frame (allocated for the world's layout) from the world's current state. No
+ * allocation. */
+void mg_record_frame_from_world(const struct mg_world *w, const mg_record_layout *L,
+                                mg_record_frame *f);
+
+/* The run loop's recorder: the layout of world w (body names, outputs, EM sizes), the resolved
+ * scene of w's model, a frame buffer owned by the recorder. frame_dt [s] is the nominal time
+ * between frames. Flushes every flush_every frames and at least every 0.5 s of wall time.
+ * Returns NULL (diag filled) as mg_recorder_create. */
+mg_recorder *mg_recorder_create_world(const char *path, const struct mg_world *w, double frame_dt,
+                                      int flush_every, mg_diag *diag);
+/* Appends the world's current state as a frame (recorders from mg_recorder_create_world only).
+ * Returns MG_OK or MG_ERR_IO. */
+mg_status mg_recorder_write_world(mg_recorder *r, const struct mg_world *w, mg_diag *diag);
+
+/* ---- reader ---- */
+
+typedef struct mg_recording mg_recording;
+
+/* Opens a recording read-only (also one whose writer was killed: it reads up to the last
+ * flushed frame). Returns NULL and fills diag: MG_ERR_IO for a missing or unreadable file,
+ * MG_ERR_INPUT for a file that is not HDF5, is truncated, or is not a maglev recording (the
+ * message says which). */
+mg_recording *mg_recording_open(const char *path, mg_diag *diag);
+void mg_recording_close(mg_recording *rec); /* NULL is a no-op */
+/* The layout (owned by the recording). */
+const mg_record_layout *mg_recording_layout(const mg_recording *rec);
+/* Frames in the file. */
+long mg_recording_frame_count(const mg_recording *rec);
+/* The status text ("ok", "failed: ...", or "running" when the writer did not close the file). */
+const char *mg_recording_status(const mg_recording *rec);
+/* Reads frame k (0-based) into the recording's own frame buffer and returns it (valid until the
+ * next read or close), or NULL with diag filled (MG_ERR_INPUT) when k is out of range or the
+ * data cannot be read. */
+const mg_record_frame *mg_recording_read(mg_recording *rec, long k, mg_diag *diag);
+/* All frame times [s] (frame_count entries, owned by the recording). */
+const double *mg_recording_times(const mg_recording *rec);
+/* Index of the frame whose time is nearest to t [s]. */
+long mg_recording_find_time(const mg_recording *rec, double t);
+/* Index of the body or output column called `name`, or -1. */
+int mg_recording_find_body(const mg_recording *rec, const char *name);
+int mg_recording_find_output(const mg_recording *rec, const char *name);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
