@@ -54,8 +54,6 @@ int mg_cli_beam_car(const char *cmd, const mg_scene *sc, const char *car, int *i
     }
   }
   *icar = ic;
-  *def = sc->car[ic].beam;
-  def->length = sc->car[ic].length;
   mg_diag d = {0};
   mg_model *m = mg_model_create(sc, &d);
   if (!m) {
@@ -63,22 +61,7 @@ int mg_cli_beam_car(const char *cmd, const mg_scene *sc, const char *car, int *i
     fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
     return 2;
   }
-  const double dx = def->length / (def->nodes - 1);
-  for (int e = 0; e < 2; e++) {
-    const mg_car_end *end = &m->car[ic].end[e];
-    int node = (int)lround((0.5 * def->length + end->x) / dx);
-    if (node < 0) node = 0;
-    if (node > def->nodes - 1) node = def->nodes - 1;
-    for (int s = 0; s < 2; s++) {
-      mg_point_spring *p = &sp[2 * e + s];
-      p->node = node;
-      p->y = s ? -sc->car[ic].suspension.spring_y : sc->car[ic].suspension.spring_y;
-      p->kz = 0.5 * end->kz;
-      p->ky = 0.5 * end->ky;
-      p->cz = 0.5 * end->cz;
-      p->cy = 0.5 * end->cy;
-    }
-  }
+  mg_model_car_springs(m, ic, def, sp);
   mg_model_destroy(m);
   return 0;
 }

@@ -80,3 +80,25 @@ mg_model *mg_model_create(const mg_scene *scene, mg_diag *diag) {
 }
 
 void mg_model_destroy(mg_model *m) { free(m); }
+
+void mg_model_car_springs(const mg_model *m, int ic, mg_beam_def *def, mg_point_spring sp[4]) {
+  const mg_car_def *c = &m->scene.car[ic];
+  *def = c->beam;
+  def->length = c->length;
+  const double dx = def->length / (def->nodes - 1);
+  for (int e = 0; e < 2; e++) {
+    const mg_car_end *end = &m->car[ic].end[e];
+    int node = (int)lround((0.5 * def->length + end->x) / dx);
+    if (node < 0) node = 0;
+    if (node > def->nodes - 1) node = def->nodes - 1;
+    for (int s = 0; s < 2; s++) {
+      mg_point_spring *p = &sp[2 * e + s];
+      p->node = node;
+      p->y = s ? -c->suspension.spring_y : c->suspension.spring_y;
+      p->kz = 0.5 * end->kz;
+      p->ky = 0.5 * end->ky;
+      p->cz = 0.5 * end->cz;
+      p->cy = 0.5 * end->cy;
+    }
+  }
+}

@@ -1,0 +1,32 @@
+#!/bin/sh
+# `make paper`: runs the study's cases (scenes/paper/, rigid and elastic, full length) two at a
+# time, overlays their spectra, renders the first bending mode and writes paper/report.md.
+# Usage: tools/make-paper.sh [BUILD_DIR]   (takes about 10-20 minutes on 2 cores; see README)
+set -eu
+BUILD=${1:-build}
+M="$BUILD/engine/maglev"
+OUT=paper
+mkdir -p "$OUT/runs"
+start=$(date +%s)
+CASES="straight-coil straight-panel curve-500 curve-400"
+jobs=""
+for c in $CASES; do for v in rigid elastic; do jobs="$jobs $c-$v"; done; done
+echo "make paper: running the 8 study cases (2 at a time) into $OUT/runs/"
+printf '%s\n' $jobs | xargs -P 2 -I{} sh -c "'$M' run scenes/paper/{}.yaml -o '$OUT/runs/{}' --quiet --no-analysis > '$OUT/runs/{}.log' 2>&1 && echo '  done {}' || { echo '  FAILED {} (see $OUT/runs/{}.log)'; exit 1; }"
+for c in $CASES; do
+  for q in vertical lateral; do
+    "$M" compare "$OUT/runs/$c-rigid" "$OUT/runs/$c-elastic" --quantity "$q" -o "$OUT/$c-$q.png"
+  done
+done
+"$M" modes scenes/paper/model2-calibrated.yaml --support suspension --csv "$OUT/modes-model2-calibrated-suspension.csv" > "$OUT/modes-model2-calibrated-suspension.txt"
+for m in model1 model2; do
+  for s in free ends suspension; do
+    "$M" modes "scenes/paper/$m.yaml" --support "$s" --no-ringdown --csv "$OUT/modes-$m-$s.csv" > "$OUT/modes-$m-$s.txt"
+  done
+done
+if "$M" render-modes scenes/paper/model2-calibrated.yaml --mode vertical:1 --support suspension -o "$OUT/mode1.png" > /dev/null 2>&1; then :; else
+  echo "make paper: no mode render (render-modes unavailable)"
+fi
+"$M" em-curve scenes/em/reference-bogie.yaml --speeds 50:600:50 --sink 0.04 --lsm off -o "$OUT/em-curve.csv" --plot "$OUT/em-curve.png" > /dev/null
+"$BUILD/tools/paper-report" "$OUT" . > "$OUT/report.md"
+echo "make paper: wrote $OUT/report.md and the plots in $OUT/ in $(( $(date +%s) - start )) s"

@@ -1,0 +1,254 @@
+/* Writes the study's report (Markdown) from the runs and scenes of `make paper`: spectra and
+ * comfort figures of every case (rigid vs elastic), the modal table, and what the runs show. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "maglev/json.h"
+#include "maglev/maglev.h"
+
+static const char *cases[4] = {"straight-coil", "straight-panel", "curve-500", "curve-400"};
+static const char *case_title[4] = {
+    "Case 1 — straight guideway, 500 km/h, coil-arrangement errors < 5 mm",
+    "Case 2 — straight guideway, 500 km/h, panel-arrangement errors < 5 mm",
+    "Case 3 — curve R = 8 000 m, cant 0.1745 rad, 500 km/h",
+    "Case 4 — curve R = 8 000 m, cant 0.1745 rad, 400 km/h"};
+
+typedef struct run_data {
+  int ok;
+  mg_scene scene;
+  mg_analysis an;
+  mg_csv spec;        /* spectrum.csv */
+  double wall;        /* wall time of the run [s] */
+} run_data;
+
+/* A top-level number of a JSON file (NAN when absent). */
+static double json_number(const char *path, const char *key) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NAN;
+  static char text[1 << 20];
+  size_t n = fread(text, 1, sizeof text - 1, f);
+  fclose(f);
+  text[n] = 0;
+  mg_json_member m[64];
+  int count = 0;
+  size_t close;
+  if (mg_json_scan_object(text, m, 64, &count, &close, NULL) != MG_OK) return NAN;
+  for (int i = 0; i < count && i < 64; i++)
+    if (!strcmp(m[i].name, key)) return strtod(text + m[i].value_begin, NULL);
+  return NAN;
+}
+
+static int load_run(const char *paper, const char *name, run_data *r) {
+  char dir[1024], path[1100];
+  snprintf(dir, sizeof dir, "%s/runs/%s", paper, name);
+  mg_diag d = {0};
+  snprintf(path, sizeof path, "%s/scene.yaml", dir);
+  memset(r, 0, sizeof *r);
+  if (mg_scene_load(path, &r->scene, &d) != MG_OK) {
+    char buf[2048];
+    fprintf(stderr, "paper-report: %s\n", mg_diag_format(&d, buf, sizeof buf));
+    return 0;
+  }
+  mg_analysis_def ad = mg_analysis_def_default();
+  if (mg_run_analyze(dir, &ad, &r->an, &d) != MG_OK) {
+    char buf[2048];
+    fprintf(stderr, "paper-report: %s\n", mg_diag_format(&d, buf, sizeof buf));
+    return 0;
+  }
+  snprintf(path, sizeof path, "%s/spectrum.csv", dir);
+  if (mg_csv_read(path, &r->spec, &d) != MG_OK) return 0;
+  snprintf(path, sizeof path, "%s/summary.json", dir);
+  r->wall = json_number(path, "wall_time");
+  r->ok = 1;
+  return 1;
+}
+
+/* PSD integrated over [f0, f1] -> band r.m.s. [m/s^2]. */
+static double band_rms(const run_data *r, int axis, double f0, double f1) {
+  const double *f = mg_csv_column(&r->spec, "frequency_hz");
+  const double *p = mg_csv_column(&r->spec, axis ? "lateral_psd" : "vertical_psd");
+  double s = 0;
+  for (size_t i = 0; i < r->spec.nrow; i++)
+    if (f[i] >= f0 && f[i] <= f1) s += p[i] * r->an.df;
+  return sqrt(s);
+}
+
+/* PSD at the bin nearest f (max over the bin and its neighbours). */
+static double psd_at(const run_data *r, int axis, double freq) {
+  const double *f = mg_csv_column(&r->spec, "frequency_hz");
+  const double *p = mg_csv_column(&r->spec, axis ? "lateral_psd" : "vertical_psd");
+  size_t k = (size_t)lround(freq / r->an.df);
+  double best = 0;
+  for (size_t i = k > 0 ? k - 1 : 0; i <= k + 1 && i < r->spec.nrow; i++)
+    if (p[i] > best && fabs(f[i] - freq) <= 1.5 * r->an.df) best = p[i];
+  return best;
+}
+
+/* The strongest peak between f0 and f1 [Hz] (frequency; 0 if none). */
+static double peak_in(const run_data *r, int axis, double f0, double f1) {
+  const double *f = mg_csv_column(&r->spec, "frequency_hz");
+  const double *p = mg_csv_column(&r->spec, axis ? "lateral_psd" : "vertical_psd");
+  double best = 0, fb = 0;
+  for (size_t i = 1; i + 1 < r->spec.nrow; i++)
+    if (f[i] >= f0 && f[i] <= f1 && p[i] > best && p[i] >= p[i - 1] && p[i] >= p[i + 1]) {
+      best = p[i];
+      fb = f[i];
+    }
+  return fb;
+}
+
+static void case_table(FILE *out, const run_data *rr, const run_data *re) {
+  const char *ax[2] = {"vertical", "lateral"};
+  fprintf(out, "| quantity | axis | rigid | elastic | elastic / rigid |\n|---|---|---|---|---|\n");
+  for (int a = 0; a < 2; a++) {
+    const mg_axis_analysis *x = &rr->an.axis[a], *y = &re->an.axis[a];
+    fprintf(out, "| r.m.s. acceleration [m/s²] | %s | %.4g | %.4g | %.2f |\n", ax[a], x->rms, y->rms, y->rms / x->rms);
+    fprintf(out, "| r.m.s. 5–100 Hz [m/s²] | %s | %.4g | %.4g | %.2f |\n", ax[a], band_rms(rr, a, 5, 100),
+            band_rms(re, a, 5, 100), band_rms(re, a, 5, 100) / band_rms(rr, a, 5, 100));
+    fprintf(out, "| displacement amplitude [mm] | %s | %.3f | %.3f | %.2f |\n", ax[a], 1e3 * x->disp_amplitude,
+            1e3 * y->disp_amplitude, y->disp_amplitude / x->disp_amplitude);
+    fprintf(out, "| ISO 2631 weighted r.m.s. (%s) [m/s²] | %s | %.4g | %.4g | %.2f |\n", a ? "Wd" : "Wk", ax[a],
+            x->weighted_rms, y->weighted_rms, y->weighted_rms / x->weighted_rms);
+    fprintf(out, "| riding-comfort level L_T [dB] | %s | %.1f | %.1f | %+.1f dB |\n", ax[a], x->comfort_db,
+            y->comfort_db, y->comfort_db - x->comfort_db);
+    fprintf(out, "| Sperling Wz | %s | %.2f | %.2f | %+.2f |\n", ax[a], x->sperling, y->sperling, y->sperling - x->sperling);
+  }
+  for (int a = 0; a < 2; a++) {
+    fprintf(out, "\n%s peaks (frequency [Hz] / PSD [(m/s²)²/Hz]) — rigid: ", ax[a]);
+    for (int k = 0; k < 5 && k < rr->an.axis[a].npeaks; k++)
+      fprintf(out, "%s%.2f / %.2e", k ? ", " : "", rr->an.axis[a].peaks[k].frequency, rr->an.axis[a].peaks[k].psd);
+    fprintf(out, "; elastic: ");
+    for (int k = 0; k < 5 && k < re->an.axis[a].npeaks; k++)
+      fprintf(out, "%s%.2f / %.2e", k ? ", " : "", re->an.axis[a].peaks[k].frequency, re->an.axis[a].peaks[k].psd);
+    fprintf(out, ".\n");
+  }
+}
+
+/* Frequencies of the first n modes of a direction (0 when absent). */
+static void mode_freqs(const mg_modes *m, mg_mode_dir dir, int n, double *f) {
+  for (int k = 0; k < n; k++) {
+    int i = mg_modes_find(m, dir, k + 1);
+    f[k] = i >= 0 ? m->mode[i].freq_hz : 0;
+  }
+}
+
+static void modal_table(FILE *out, const char *src) {
+  const char *scenes[3] = {"model1", "model2", "model2-calibrated"};
+  const char *sup_name[3] = {"free-free", "ends pinned", "on its suspension (bogies held)"};
+  const mg_beam_support sup[3] = {MG_SUPPORT_FREE, MG_SUPPORT_ENDS, MG_SUPPORT_SPRINGS};
+  fprintf(out, "| model | support | vertical 1 | vertical 2 | vertical 3 | lateral 1 | torsion 1 | E_end / E_mid [Pa] |\n"
+               "|---|---|---|---|---|---|---|---|\n");
+  for (int s = 0; s < 3; s++) {
+    char path[1024];
+    snprintf(path, sizeof path, "%s/scenes/paper/%s.yaml", src, scenes[s]);
+    static mg_scene sc;
+    mg_diag d = {0};
+    if (mg_scene_load(path, &sc, &d) != MG_OK) continue;
+    mg_model *m = mg_model_create(&sc, &d);
+    if (!m) continue;
+    mg_beam_def def;
+    mg_point_spring sp[4];
+    mg_model_car_springs(m, m->measured_car, &def, sp);
+    for (int k = 0; k < 3; k++) {
+      mg_modes modes = {0};
+      if (mg_beam_modes(&def, sup[k], sp, 4, sc.dt, &modes, &d) != MG_OK) continue;
+      double v[3], l[1], t[1];
+      mode_freqs(&modes, MG_MODE_VERTICAL, 3, v);
+      mode_freqs(&modes, MG_MODE_LATERAL, 1, l);
+      mode_freqs(&modes, MG_MODE_TORSION, 1, t);
+      fprintf(out, "| %s | %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.4g / %.4g |\n", scenes[s], sup_name[k], v[0],
+              v[1], v[2], l[0], t[0], def.E_end, def.E_mid);
+      mg_modes_free(&modes);
+    }
+    mg_model_destroy(m);
+  }
+  fprintf(out, "\nFrequencies in Hz, from the linearised 37-node chain (exactly what ODE integrates). "
+               "Cross-check (SPEC §2, independent Timoshenko FE of MODEL-2, 36 elements with midpoint "
+               "properties): free-free 5.151 / 14.281 / 24.487 Hz, pinned 3.260 / 10.416 / 19.373 Hz; "
+               "converged mesh 5.155 / 14.37 / 24.71 and 3.280 / 10.57 / 19.60 Hz.\n");
+}
+
+int main(int argc, char **argv) {
+  if (argc != 3) {
+    fprintf(stderr, "usage: paper-report PAPER_DIR SOURCE_DIR > PAPER_DIR/report.md\n");
+    return 2;
+  }
+  const char *paper = argv[1], *src = argv[2];
+  static run_data runs[4][2];
+  int missing = 0;
+  for (int c = 0; c < 4; c++)
+    for (int v = 0; v < 2; v++) {
+      char name[128];
+      snprintf(name, sizeof name, "%s-%s", cases[c], v ? "elastic" : "rigid");
+      if (!load_run(paper, name, &runs[c][v])) missing++;
+    }
+  if (missing) {
+    fprintf(stderr, "paper-report: %d run(s) missing or unreadable under %s/runs/\n", missing, paper);
+    return 1;
+  }
+  FILE *out = stdout;
+  double wall = 0;
+  for (int c = 0; c < 4; c++) wall += runs[c][0].wall + runs[c][1].wall;
+  const mg_scene *s0 = &runs[0][1].scene;
+  fprintf(out, "# Riding comfort of the EDS maglev train: rigid vs elastic middle car\n\n"
+               "<!-- Generated by `make paper` (tools/make-paper.sh, tools/paper_report.c) with maglev %s. "
+               "Do not edit by hand. -->\n\n",
+          mg_version());
+  fprintf(out, "Reference train of three cars on four articulated bogies, the full electromagnetic model "
+               "(32 SC coils, null-flux figure-eight ground coils cross-connected between the walls, LSM "
+               "propulsion), %.0f s recorded after %.1f s of settling at dt = %g s per case; the middle car "
+               "rigid, or elastic (MODEL-2 calibrated to f1 = 10.5 Hz, f3 = 26.3 Hz on its suspension). "
+               "Accelerations at the middle car's CG in its own axes; Welch PSD, %s window, segment %zu "
+               "samples (Δf = %.3f Hz). Total wall time of the eight runs: %.0f s.\n\n",
+          s0->duration, s0->settle, s0->dt, mg_window_name(runs[0][1].an.welch.window), runs[0][1].an.segment,
+          runs[0][1].an.df, wall);
+
+  for (int c = 0; c < 4; c++) {
+    const run_data *rr = &runs[c][0], *re = &runs[c][1];
+    fprintf(out, "## %s\n\n![vertical](%s-vertical.png)\n![lateral](%s-lateral.png)\n\n", case_title[c], cases[c],
+            cases[c]);
+    case_table(out, rr, re);
+    const double fs_v = peak_in(re, 0, 0.5, 3.0), fs_l = peak_in(re, 1, 0.5, 3.0);
+    fprintf(out, "\nSecondary-suspension peak (strongest between 0.5 and 3 Hz, elastic car): vertical %.2f Hz, "
+                 "lateral %.2f Hz.\n",
+            fs_v, fs_l);
+    if (c >= 2) {
+      const double fp = rr->scene.speed / rr->scene.guideway.panel_length;
+      fprintf(out, "Panel-passing frequency v/12.58 m = %.2f Hz: lateral PSD there rigid %.3g, elastic %.3g "
+                   "(×%.2f); vertical rigid %.3g, elastic %.3g (×%.2f).\n",
+              fp, psd_at(rr, 1, fp), psd_at(re, 1, fp), psd_at(re, 1, fp) / psd_at(rr, 1, fp), psd_at(rr, 0, fp),
+              psd_at(re, 0, fp), psd_at(re, 0, fp) / psd_at(rr, 0, fp));
+    }
+    fprintf(out, "\n");
+  }
+
+  /* What the runs show, in numbers. */
+  fprintf(out, "## What the runs show\n\n");
+  const double coil_hf = band_rms(&runs[0][1], 0, 5, 100), panel_hf = band_rms(&runs[1][1], 0, 5, 100);
+  fprintf(out, "- Coil- vs panel-arrangement errors (elastic car, vertical, 5–100 Hz band r.m.s.): %.3g vs %.3g m/s² "
+               "(ratio %.2f).\n",
+          coil_hf, panel_hf, coil_hf / panel_hf);
+  const double fp5 = runs[2][0].scene.speed / runs[2][0].scene.guideway.panel_length;
+  const double fp4 = runs[3][0].scene.speed / runs[3][0].scene.guideway.panel_length;
+  fprintf(out, "- On the curve the panel-passing frequency is %.2f Hz at 500 km/h and %.2f Hz at 400 km/h; the "
+               "calibrated first bending mode is 10.5 Hz. The elastic car's lateral PSD at the panel-passing "
+               "frequency is ×%.2f the rigid car's at 500 km/h and ×%.2f at 400 km/h.\n",
+          fp5, fp4, psd_at(&runs[2][1], 1, fp5) / psd_at(&runs[2][0], 1, fp5),
+          psd_at(&runs[3][1], 1, fp4) / psd_at(&runs[3][0], 1, fp4));
+  fprintf(out, "- Vibration (displacement) amplitudes of the middle car's CG relative to the guideway, elastic "
+               "car: ");
+  for (int c = 0; c < 4; c++)
+    fprintf(out, "%s%s %.2f / %.2f mm", c ? "; " : "", cases[c], 1e3 * runs[c][1].an.axis[0].disp_amplitude,
+            1e3 * runs[c][1].an.axis[1].disp_amplitude);
+  fprintf(out, " (vertical / lateral).\n\n");
+
+  fprintf(out, "## Modal analysis of the middle car (case 5)\n\n");
+  modal_table(out, src);
+  fprintf(out, "\n![first bending mode](mode1.png)\n");
+  for (int c = 0; c < 4; c++)
+    for (int v = 0; v < 2; v++) mg_csv_free(&runs[c][v].spec);
+  return 0;
+}
