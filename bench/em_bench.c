@@ -12,7 +12,7 @@
 
 static double now_s(void) {
   struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts); /* CPU time: robust on a shared machine */
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
@@ -80,6 +80,7 @@ int main(int argc, char **argv) {
   /* reference: no coupling cut-off (every coil of the window, exact closed form) */
   mg_em_def exact = d;
   exact.coupling_range = 0;
+  exact.tables = 0;
   run(&exact, steps, ref, &us, &tm);
   printf("no cut-off (reference): %.1f us/step\n", us);
   run(&d, steps, NULL, &us, &tm);
@@ -90,13 +91,15 @@ int main(int argc, char **argv) {
   printf("  %.1f us/step  (mutual %.1f, circuits %.1f, forces+LSM %.1f us/step)\n", us,
          1e6 * tm.mutual / tm.steps, 1e6 * tm.circuit / tm.steps, 1e6 * tm.force / tm.steps);
   /* the coupling cut-off against the full window (forces along a 2000-step run) */
-  const double rng[] = {3.0, 2.5, 2.0, 1.75, 1.5, 1.25};
-  for (unsigned r = 0; r < sizeof rng / sizeof rng[0]; r++) {
+  const double rng[] = {0, 3.0, 2.5, 2.0, 1.5};
+  for (unsigned r = 0; r < 2 * sizeof rng / sizeof rng[0]; r++) {
     mg_em_def c = d;
-    c.coupling_range = rng[r];
+    c.coupling_range = rng[r / 2];
+    c.tables = r % 2;
+    printf("  tables %s,", c.tables ? "on " : "off");
     const double err = run(&c, steps, ref, &us, &tm);
     printf("  coupling_range %.2f m: %.1f us/step (mutual %.1f, circuits %.1f, forces+LSM %.1f); max force error %.2e of the peak lift\n",
-           rng[r], us, 1e6 * tm.mutual / tm.steps, 1e6 * tm.circuit / tm.steps, 1e6 * tm.force / tm.steps, err / fmax_);
+           rng[r / 2], us, 1e6 * tm.mutual / tm.steps, 1e6 * tm.circuit / tm.steps, 1e6 * tm.force / tm.steps, err / fmax_);
   }
   free(ref);
   return 0;

@@ -6,5 +6,6 @@ mg_area_library(mg_electromag
   em_layout.c
   em.c
   em_curve.c
+  em_table.c
 )
 target_link_libraries(mg_electromag PUBLIC mg_base)

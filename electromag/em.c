@@ -69,6 +69,7 @@ struct mg_em {
   long step_no;
   mg_em_offset *offs;
   int noffs;
+  mg_em_gtab tab[4]; /* side-pair tables: levitation x, z; LSM x, z (v == NULL: not built) */
   mg_em_timing timing;
   char err[512];
 };
@@ -115,6 +116,7 @@ mg_em_def mg_em_def_default(void) {
   d.lsm_current = 0;
   d.window = 2.5;
   d.coupling_range = 2.5;
+  d.tables = 1;
   d.coil_error = 0;
   d.panel_error = 0;
   d.offsets_file[0] = 0;
@@ -312,6 +314,32 @@ mg_em *mg_em_create(const mg_em_def *def_in, const mg_guideway *gw, int nbogie, 
   em->maxunit = (int)ceil(2 * em->half_window / spacing) + 4;
   em->maxpanel = (int)ceil(2 * em->half_window / L) + 2;
   em->lsm_kt = (def->lsm_on || def->lsm_current > 0) ? lsm_thrust_constant(def, em->gap) : 0;
+  if (def->tables) {
+    /* ranges: along-track offsets up to the coupling range (or the window), lateral distance up
+     * to the gap + 0.2 m of excursion, vertical offsets of the loops' sides + 0.2 m; levitation
+     * nodes every 2 cm along x (1 cm along z) and 5 mm in distance (M within 1e-7, gradient 3e-6
+     * of their maxima: test table_vs_closed_form), LSM nodes 2 cm / 1 cm (distances >= 0.2 m);
+     * any pair outside falls back to the closed form (e.g. a coil within 3 cm of a wall) */
+    const double R = def->coupling_range > 0 ? def->coupling_range : 2 * em->half_window;
+    const double d0 = 0.03, ex = 0.2;
+    const double lx = sqrt(pow(em->gap + ex, 2) + pow(def->lev_offset + 0.5 * def->lev_height + 0.5 * def->sc_height + ex, 2));
+    const double mx = sqrt(pow(em->gap + def->lsm_gap + ex, 2) + pow(0.5 * def->lsm_height + 0.5 * def->sc_height + ex, 2));
+    int bad = mg_em_gtab_build(&em->tab[0], def->lev_length, def->sc_length,
+                               R + 0.5 * (def->lev_length + def->sc_length) + 0.1, d0, lx, 0.02, 0.005);
+    bad |= mg_em_gtab_build(&em->tab[1], def->lev_height, def->sc_height, def->lev_offset + ex, d0,
+                            hypot(em->gap + ex, R + 0.5 * (def->lev_length + def->sc_length) + 0.1), 0.01, 0.005);
+    if (def->lsm_on || def->lsm_current > 0) {
+      bad |= mg_em_gtab_build(&em->tab[2], def->lsm_length, def->sc_length,
+                              R + 0.5 * (def->lsm_length + def->sc_length) + 0.1, d0, mx, 0.02, 0.01);
+      bad |= mg_em_gtab_build(&em->tab[3], def->lsm_height, def->sc_height, ex, d0,
+                              hypot(em->gap + def->lsm_gap + ex, R + 0.5 * (def->lsm_length + def->sc_length) + 0.1), 0.01, 0.01);
+    }
+    if (bad) {
+      mg_diag_set(diag, MG_ERR_NOMEM, NULL, 0, 0, "out of memory");
+      mg_em_destroy(em);
+      return NULL;
+    }
+  }
   /* unit ring: power of two with room for every bogie's window several times over */
   em->cap = 256;
   while (em->cap < 4 * nbogie * em->maxunit) em->cap *= 2;
@@ -351,6 +379,7 @@ mg_em *mg_em_create(const mg_em_def *def_in, const mg_guideway *gw, int nbogie, 
 
 void mg_em_destroy(mg_em *em) {
   if (!em) return;
+  for (int i = 0; i < 4; i++) mg_em_gtab_free(&em->tab[i]);
   if (em->bog)
     for (int b = 0; b < em->nbogie; b++) {
       free(em->bog[b].panel);
@@ -524,8 +553,11 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
                               w ? "right" : "left", w ? "right" : "left", gapk);
           for (int l = 0; l < 2; l++) {
             const double ca[3] = {U->x[w], U->y[w], U->z[w] + (l ? -d->lev_offset : d->lev_offset)};
-            mg[4 * l] = mg_em_rect_mutual(ca, d->lev_length, d->lev_height, c, d->sc_length,
-                                          d->sc_height, &mg[4 * l + 1]);
+            mg[4 * l] = em->tab[0].v
+                            ? mg_em_rect_mutual_tab(&em->tab[0], &em->tab[1], ca, d->lev_length,
+                                                    d->lev_height, c, d->sc_length, d->sc_height, &mg[4 * l + 1])
+                            : mg_em_rect_mutual(ca, d->lev_length, d->lev_height, c, d->sc_length,
+                                                d->sc_height, &mg[4 * l + 1]);
             em->phil[U->slot * 4 + 2 * w + l] += Ik * mg[4 * l];
           }
         }
@@ -647,8 +679,12 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
                   fabs(sj - (B->s + (0.5 * (nsc - 1) - k) * d->sc_pitch)) > d->coupling_range)
                 continue;
               double g[3];
-              mg_em_rect_mutual(ca, d->lsm_length, d->lsm_height, P->sc_loc[w][k], d->sc_length,
-                                d->sc_height, g);
+              if (em->tab[2].v)
+                mg_em_rect_mutual_tab(&em->tab[2], &em->tab[3], ca, d->lsm_length, d->lsm_height,
+                                      P->sc_loc[w][k], d->sc_length, d->sc_height, g);
+              else
+                mg_em_rect_mutual(ca, d->lsm_length, d->lsm_height, P->sc_loc[w][k], d->sc_length,
+                                  d->sc_height, g);
               const double f = B->I[w][k] * Ij;
               double fw[3];
               for (int i = 0; i < 3; i++)

@@ -41,6 +41,27 @@ void mg_em_circuit_advance(const mg_em_circuit *c, double *i, const double *dphi
 int mg_em_mat_inverse(int n, const double *a, double *inv);   /* 0 ok, -1 singular */
 void mg_em_mat_expm(int n, const double *a, double *e);       /* e = exp(a) */
 
+/* ---- tabulated side-pair function (em_table.c) ---- */
+typedef struct mg_em_gtab {
+  double la, lb;       /* segment lengths [m] */
+  double hs, hd, d0;   /* node spacing in s0 and d, first d [m] */
+  double ihs, ihd;     /* 1/hs, 1/hd [1/m] */
+  double smax, d1;     /* table covers 0 <= |s0| < smax, d0 <= d < d1 [m] */
+  int ns, nd;
+  double *v;           /* nodes (nd x ns x 4: G, dG/ds0, dG/dd, d2G/ds0dd) */
+} mg_em_gtab;
+int mg_em_gtab_build(mg_em_gtab *t, double la, double lb, double smax, double d0, double d1,
+                     double hs, double hd); /* 0 ok, -1 out of memory */
+void mg_em_gtab_free(mg_em_gtab *t);
+/* G(s0, d) (as mg_em_filament_pair with a = [-la/2, la/2], b = s0 + [-lb/2, lb/2]) and its
+ * derivatives; returns 0 (nothing written) outside the table. */
+int mg_em_gtab_eval(const mg_em_gtab *t, double s0, double d, double *G, double *Gs, double *Gd);
+/* mg_em_rect_mutual through the tables tx (sides along x: la, lb) and tz (along z: ha, hb),
+ * falling back to the closed form for any side pair outside them. */
+double mg_em_rect_mutual_tab(const mg_em_gtab *tx, const mg_em_gtab *tz, const double ca[3],
+                             double la, double ha, const double cb[3], double lb, double hb,
+                             double grad[3]);
+
 /* ---- random numbers (em_layout.c) ---- */
 uint64_t mg_em_splitmix64(uint64_t *state);
 /* Uniform in [-1, 1) from a hash of (seed, a, b, c, d): the same key gives the same number. */

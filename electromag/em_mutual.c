@@ -33,6 +33,43 @@ static inline double gpair(double a0, double a1, double b0, double b1, double d,
   return G;
 }
 
+double mg_em_rect_mutual_tab(const mg_em_gtab *tx, const mg_em_gtab *tz, const double ca[3],
+                             double la, double ha, const double cb[3], double lb, double hb,
+                             double grad[3]) {
+  const double rx = cb[0] - ca[0], ry = cb[1] - ca[1], rz = cb[2] - ca[2];
+  double M = 0, gx = 0, gy = 0, gz = 0, G, gs, gd;
+  for (int pb = -1; pb <= 1; pb += 2)
+    for (int pa = -1; pa <= 1; pa += 2) {
+      const double sg = (double)(pa * pb);
+      const double dz = rz + 0.5 * pb * hb - 0.5 * pa * ha;
+      const double d = sqrt(ry * ry + dz * dz);
+      if (!mg_em_gtab_eval(tx, rx, d, &G, &gs, &gd))
+        G = gpair(-0.5 * la, 0.5 * la, rx - 0.5 * lb, rx + 0.5 * lb, d, &gs, &gd);
+      M += sg * G;
+      gx += sg * gs;
+      const double k = sg * gd / d;
+      gy += k * ry;
+      gz += k * dz;
+    }
+  for (int qb = -1; qb <= 1; qb += 2)
+    for (int qa = -1; qa <= 1; qa += 2) {
+      const double sg = (double)(qa * qb);
+      const double dx = rx + 0.5 * qb * lb - 0.5 * qa * la;
+      const double d = sqrt(ry * ry + dx * dx);
+      if (!mg_em_gtab_eval(tz, rz, d, &G, &gs, &gd))
+        G = gpair(-0.5 * ha, 0.5 * ha, rz - 0.5 * hb, rz + 0.5 * hb, d, &gs, &gd);
+      M += sg * G;
+      gz += sg * gs;
+      const double k = sg * gd / d;
+      gx += k * dx;
+      gy += k * ry;
+    }
+  grad[0] = MG_MU0_4PI * gx;
+  grad[1] = MG_MU0_4PI * gy;
+  grad[2] = MG_MU0_4PI * gz;
+  return MG_MU0_4PI * M;
+}
+
 double mg_em_filament_pair(double a0, double a1, double b0, double b1, double d) {
   double gs, gd;
   return gpair(a0, a1, b0, b1, d, &gs, &gd);

@@ -4,8 +4,8 @@ mg_test(test_em_mutual SOURCES test_em_mutual.c LIBS mg_electromag
 mg_test(test_em_solver SOURCES test_em_solver.c LIBS mg_electromag
         CASES null_flux lift_linear guidance_restoring energy_balance lsm_thrust lsm_controller
               operating_point seeds offsets_file bad_input touch_wall ode_plugin curve_chords
-              flux_conserving)
+              flux_conserving approximation_error)
 mg_test(test_em_circuit SOURCES test_em_circuit.c LIBS mg_electromag
-        CASES meshes_from_incidence exponential_step_vs_phasor single_loop_limits)
+        CASES meshes_from_incidence exponential_step_vs_phasor single_loop_limits table_vs_closed_form)
 # the circuit test reaches the solver's private circuit header
 target_include_directories(test_em_circuit PRIVATE ${CMAKE_SOURCE_DIR}/electromag)

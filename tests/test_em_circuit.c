@@ -122,5 +122,28 @@ static void single_loop_limits(void) {
   if (getenv("MGTEST_VERBOSE")) printf("  drag peak at w tau_c = %.3f\n", bw * tau);
 }
 
+/* The tabulated mutual inductance against the closed form: M and its gradient within 1e-5 of
+ * the largest value over SC-coil/loop offsets in the table range. */
+static void table_vs_closed_form(void) {
+  mg_em_gtab tx, tz;
+  CHECK(mg_em_gtab_build(&tx, 0.35, 1.07, 3.3, 0.03, 1.0, 0.02, 0.005) == 0, "build");
+  CHECK(mg_em_gtab_build(&tz, 0.34, 0.5, 0.375, 0.03, 3.4, 0.01, 0.005) == 0, "build");
+  const double ca[3] = {0, 0, 0.175};
+  double em = 0, eg = 0, mmax = 0, gmax = 0;
+  for (int i = 0; i < 4000; i++) {
+    const double cb[3] = {-2.5 + 5.0 * i / 4000, -0.15 + 0.03 * sin(1.7 * i), -0.05 + 0.05 * cos(0.37 * i)};
+    double g1[3], g2[3];
+    const double m1 = mg_em_rect_mutual(ca, 0.35, 0.34, cb, 1.07, 0.5, g1);
+    const double m2 = mg_em_rect_mutual_tab(&tx, &tz, ca, 0.35, 0.34, cb, 1.07, 0.5, g2);
+    mmax = fmax(mmax, fabs(m1));
+    em = fmax(em, fabs(m1 - m2));
+    for (int k = 0; k < 3; k++) gmax = fmax(gmax, fabs(g1[k])), eg = fmax(eg, fabs(g1[k] - g2[k]));
+  }
+  if (getenv("MGTEST_VERBOSE")) printf("  M error %.2e, gradient error %.2e (relative to max)\n", em / mmax, eg / gmax);
+  CHECK(em <= 1e-5 * mmax, "M error %g of %g", em, mmax);
+  CHECK(eg <= 1e-5 * gmax, "gradient error %g of %g", eg, gmax);
+  mg_em_gtab_free(&tx), mg_em_gtab_free(&tz);
+}
+
 MGT_MAIN(MGT_CASE(meshes_from_incidence), MGT_CASE(exponential_step_vs_phasor),
-         MGT_CASE(single_loop_limits))
+         MGT_CASE(single_loop_limits), MGT_CASE(table_vs_closed_form))

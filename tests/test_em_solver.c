@@ -433,8 +433,42 @@ static void flux_conserving(void) {
   mg_em_destroy(em);
 }
 
+/* The default fast path (side-pair tables, 2.5 m coupling range) against the exact closed form
+ * over every coil of the window: force error <= 1e-4 of the lift along a run with moving,
+ * rotating bogies, LSM on. */
+static void approximation_error(void) {
+  mg_em_def fast = mg_em_def_default(), exact = fast;
+  exact.tables = 0;
+  exact.coupling_range = 0;
+  mg_guideway g = straight();
+  mg_em *a = mg_em_create(&fast, &g, 2, 3, NULL), *b = mg_em_create(&exact, &g, 2, 3, NULL);
+  const double v = 500 / 3.6, dt = 0.5e-3;
+  double err = 0, fmax_ = 0, eg = 0, gmax = 0;
+  for (int i = 0; i < 500; i++) {
+    mg_em_body_state st[2];
+    for (int k = 0; k < 2; k++) {
+      const double t = i * dt, th = 2e-3 * sin(9 * t + k);
+      state_at(&st[k], 100 + 21 * k + v * t, 0.004 * sin(5 * t + k), -0.04 + 0.004 * cos(7 * t), v);
+      st[k].R[0] = cos(th), st[k].R[2] = sin(th), st[k].R[6] = -sin(th), st[k].R[8] = cos(th);
+    }
+    mg_em_wrench wa[2], wb[2];
+    CHECK(mg_em_step(a, i * dt, dt, st, wa) == 0 && mg_em_step(b, i * dt, dt, st, wb) == 0, "step");
+    if (i < 250) continue; /* after the transient of the window */
+    for (int k = 0; k < 2; k++) {
+      fmax_ = fmax(fmax_, fabs(wb[k].force[2]));
+      gmax = fmax(gmax, fabs(wb[k].force[1]));
+      for (int c = 0; c < 3; c++) err = fmax(err, fabs(wa[k].force[c] - wb[k].force[c]));
+      eg = fmax(eg, fabs(wa[k].force[1] - wb[k].force[1]));
+    }
+  }
+  if (getenv("MGTEST_VERBOSE"))
+    printf("  max force error %.3g N of lift %.4g N (%.2e); guidance error %.3g N of %.4g N\n", err, fmax_, err / fmax_, eg, gmax);
+  CHECK(err <= 1e-4 * fmax_, "fast path force error %g N > 1e-4 of the lift %g N", err, fmax_);
+  mg_em_destroy(a), mg_em_destroy(b);
+}
+
 MGT_MAIN(MGT_CASE(null_flux), MGT_CASE(lift_linear), MGT_CASE(guidance_restoring),
          MGT_CASE(energy_balance), MGT_CASE(lsm_thrust), MGT_CASE(lsm_controller),
          MGT_CASE(operating_point), MGT_CASE(seeds), MGT_CASE(offsets_file), MGT_CASE(bad_input),
          MGT_CASE(touch_wall), MGT_CASE(ode_plugin), MGT_CASE(curve_chords),
-         MGT_CASE(flux_conserving))
+         MGT_CASE(flux_conserving), MGT_CASE(approximation_error))

@@ -113,6 +113,9 @@ typedef struct mg_em_def {
   /* active window and options */
   double window;             /* ground coils within this many pole pitches beyond a bogie's outer SC
                                 coil centres are active [-] (2.5) */
+  int tables;                /* 1: side-pair functions from bicubic Hermite tables built at creation
+                                (force error ~1e-5 of the lift, see bench/em_bench.c), the exact closed
+                                form outside them; 0: exact closed form everywhere (1) */
   double coupling_range;     /* each SC coil couples only to ground coils whose centres lie within this
                                 distance along the track [m]; 0 = every coil of the window (2.5: force
                                 error 5e-5 of the lift against no cut-off, see bench/em_bench.c) */
