@@ -207,6 +207,7 @@ static const mg_schema_row em_rows[] = {
     D(mg_em_def, "lsm_current", lsm_current, 0, 0, INF, 0, "A", "fixed LSM current amplitude; 0 = from the speed controller"),
     D(mg_em_def, "window", window, 2.5, 0, 100, MG_F_MIN_EXCL, "", "active ground coils: this many pole pitches beyond a bogie's outer SC coils"),
     D(mg_em_def, "coupling_range", coupling_range, 2.5, 0, 100, 0, "m", "each SC coil couples to ground coils within this distance along the track; 0 = the whole window"),
+    B(mg_em_def, "tables", tables, 1, "tabulated side-pair functions (bicubic Hermite, force error ~1e-5 of the lift); false = exact closed form everywhere"),
     D(mg_em_def, "coil_error", coil_error, 0, 0, 0.1, 0, "m",
       "bound of each figure-eight coil's random displacement (y and z, uniform, independent per coil)"),
     D(mg_em_def, "panel_error", panel_error, 0, 0, 0.1, 0, "m",

@@ -39,5 +39,6 @@ em:
   lsm_load_angle: 1.5707963267948966
   window: 2.5
   coupling_range: 2.5
+  tables: true
   coil_error: 0
   panel_error: 0
