@@ -429,7 +429,7 @@ mg_draw_mode_state *mg_draw_mode_create(const mg_scene *sc, int icar, const mg_b
            sc->car[icar].name, k, mg_mode_dir_name(md->dir), md->order, md->freq_hz);
   snprintf(s->text[1], sizeof s->text[1], "support: %s   damping %.2f %%   (%d nodes)", support_name,
            100.0 * md->damping_ratio, m->nodes);
-  snprintf(s->bar_title, sizeof s->bar_title, "%s displacement (shape, max 1)",
+  snprintf(s->bar_title, sizeof s->bar_title, "%s shape [-]",
            s->component == 0 ? "axial" : s->component == 1 ? "lateral" : "vertical");
   return s;
 }

@@ -1,0 +1,17 @@
+# Recording tests (HDF5 frames, maglev replay/render/render-modes through the built binary).
+set(_record_cases roundtrip killed_run replay_script replay_errors circuits)
+set(_record_libs maglev)
+if(TARGET mg_render)
+  list(APPEND _record_cases render_frame video_frames render_modes)
+  set(_record_libs maglev mg_render)
+endif()
+mg_test(test_record SOURCES test_record.c LIBS ${_record_libs} CASES ${_record_cases})
+if(TARGET mg_render)
+  target_compile_definitions(test_record PRIVATE MG_TEST_RENDER=1)
+endif()
+# The cases run the `maglev` binary: build it with the tests.
+add_dependencies(test_record maglev_cli)
+foreach(c ${_record_cases})
+  set_property(TEST test_record.${c} APPEND PROPERTY ENVIRONMENT
+               "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/render_lsan.supp")
+endforeach()
