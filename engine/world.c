@@ -1,9 +1,11 @@
 /* The world: ODE world + train + levitation (linear or the EM solver) + speed control, stepping
  * with numerical checks, settling, and the measured outputs. */
+#define _POSIX_C_SOURCE 200809L
 #include "maglev/world.h"
 
 #include <math.h>
 #include <stdio.h>
+#include <time.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -40,8 +42,15 @@ struct mg_world {
   double prev_vel[3];        /* measured body velocity at the previous step (accelerations) */
   int have_prev;
   mg_outputs out;
+  mg_world_timing timing;
   char error[1024];
 };
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 mg_world_opts mg_world_opts_default(void) {
   mg_world_opts o = {0};
@@ -392,30 +401,41 @@ static void measure(mg_world *w) {
 
 static mg_status step_once(mg_world *w) {
   const mg_scene *sc = &w->model->scene;
+  mg_world_timing *tm = &w->timing;
+  double t0 = now_s(), t1;
   mg_train_apply_suspension(w->train);
   if (!w->opts.hold_bogies) {
     if (sc->levitation == MG_LEV_LINEAR) {
       apply_linear_levitation(w);
       apply_speed_control(w);
     } else {
+      t1 = now_s();
+      tm->forces += t1 - t0;
       mg_status st = apply_em(w);
+      t0 = now_s();
+      tm->em += t0 - t1;
       if (st) return st;
     }
     apply_wheels(w);
   } else {
     move_held_bogies(w);
   }
+  t1 = now_s();
+  tm->forces += t1 - t0;
   if (sc->stepper == MG_STEP_QUICK)
     dWorldQuickStep(w->ode, sc->dt);
   else
     dWorldStep(w->ode, sc->dt);
   if (w->settling) relax_velocities(w);
+  t0 = now_s();
+  tm->ode += t0 - t1;
   w->t += sc->dt;
   w->steps++;
+  tm->steps++;
   mg_status st = check_bodies(w);
-  if (st) return st;
-  measure(w);
-  return MG_OK;
+  if (st == MG_OK) measure(w);
+  tm->output += now_s() - t0;
+  return st;
 }
 
 mg_status mg_world_settle(mg_world *w) {
@@ -471,3 +491,4 @@ struct mg_train *mg_world_train(const mg_world *w) { return w->train; }
 struct mg_em *mg_world_em(const mg_world *w) { return w->em; }
 const mg_model *mg_world_model(const mg_world *w) { return w->model; }
 const mg_guideway *mg_world_guideway(const mg_world *w) { return &w->gw; }
+mg_world_timing mg_world_timing_get(const mg_world *w) { return w->timing; }

@@ -67,6 +67,16 @@ const char *mg_world_body_name(const mg_world *w, int i);
 int mg_world_find_body(const mg_world *w, const char *name);
 /* The bogie bodies (nbogie) and the car bodies (for an elastic car: node 0). */
 dBodyID mg_world_bogie(const mg_world *w, int i);
+/* Cumulative wall-clock time of the step phases [s] since creation (settling included). */
+typedef struct mg_world_timing {
+  double ode;        /* dWorldQuickStep / dWorldStep */
+  double em;         /* the EM solver (mutual inductances, circuits, forces: mg_em_timing_get splits it) */
+  double forces;     /* suspension, linear levitation, wheels, speed control, applying forces */
+  double output;     /* checks and measured outputs */
+  long steps;
+} mg_world_timing;
+mg_world_timing mg_world_timing_get(const mg_world *w);
+
 /* The train's bodies and suspension (the world owns it). */
 struct mg_train *mg_world_train(const mg_world *w);
 /* The EM solver of a `levitation: circuits` world (NULL for linear levitation). */

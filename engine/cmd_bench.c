@@ -1,0 +1,196 @@
+/* `maglev bench`: fixed reference workloads, microseconds per step split by phase, real-time factor. */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "maglev/maglev.h"
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static void machine(void) {
+  char model[256] = "unknown CPU";
+  FILE *f = fopen("/proc/cpuinfo", "r");
+  if (f) {
+    char line[512];
+    while (fgets(line, sizeof line, f))
+      if (!strncmp(line, "model name", 10)) {
+        char *c = strchr(line, ':');
+        if (c) snprintf(model, sizeof model, "%s", c + 2);
+        model[strcspn(model, "\n")] = 0;
+        break;
+      }
+    fclose(f);
+  }
+  printf("machine: %s, %ld cores online; maglev %s, gcc %s, %s\n", model, sysconf(_SC_NPROCESSORS_ONLN),
+         mg_version(), __VERSION__, dGetConfiguration());
+}
+
+typedef struct result {
+  double us, ode, em, mutual, circuit, emforce, forces, output, rtf;
+} result;
+
+static void print_row(const char *name, long steps, double dt, const result *r) {
+  printf("%-34s %6ld %8.1f %7.1f %7.1f %7.1f %7.1f %7.1f %7.1f %7.1f %9.0f %7.2f\n", name, steps, r->us, r->ode,
+         r->mutual, r->circuit, r->emforce, r->forces, r->output, r->em - r->mutual - r->circuit - r->emforce,
+         1e6 / r->us, dt / (1e-6 * r->us));
+}
+
+/* The 37-node elastic chain alone (MODEL-2 calibrated) in a bare ODE world, QuickStep. */
+static int bench_chain(const mg_scene *sc, long steps, result *r) {
+  mg_ode_init();
+  dWorldID w = dWorldCreate();
+  dWorldSetQuickStepNumIterations(w, sc->iterations);
+  mg_beam_def def = sc->car[sc->ncar / 2].beam;
+  def.length = sc->car[sc->ncar / 2].length;
+  const double origin[3] = {0, 0, 0};
+  mg_diag d = {0};
+  mg_beam *b = mg_beam_create(w, &def, origin, NULL, sc->dt, &d);
+  if (!b) {
+    fprintf(stderr, "maglev bench: %s\n", d.message);
+    dWorldDestroy(w);
+    return 1;
+  }
+  dBodySetLinearVel(mg_beam_node_body(b, mg_beam_cg_node(b)), 0, 0.1, 0.1);
+  const double t0 = now_s();
+  for (long i = 0; i < steps; i++) dWorldQuickStep(w, sc->dt);
+  const double t = now_s() - t0;
+  memset(r, 0, sizeof *r);
+  r->us = r->ode = 1e6 * t / steps;
+  mg_beam_destroy(b);
+  dWorldDestroy(w);
+  return 0;
+}
+
+static int bench_world(const mg_scene *sc, long steps, result *r) {
+  mg_diag d = {0};
+  mg_model *m = mg_model_create(sc, &d);
+  if (!m) {
+    fprintf(stderr, "maglev bench: %s\n", d.message);
+    return 1;
+  }
+  mg_world_opts o = mg_world_opts_default();
+  o.no_settle = 1;
+  mg_world *w = mg_world_create(m, &o, &d);
+  if (!w) {
+    fprintf(stderr, "maglev bench: %s\n", d.message);
+    mg_model_destroy(m);
+    return 1;
+  }
+  /* A short warm-up (currents build up, caches fill), then the timed steps. */
+  for (int i = 0; i < 200; i++) mg_world_step(w);
+  const mg_world_timing a = mg_world_timing_get(w);
+  const mg_em_timing ea = mg_world_em(w) ? mg_em_timing_get(mg_world_em(w)) : (mg_em_timing){0};
+  const double t0 = now_s();
+  int failed = 0;
+  for (long i = 0; i < steps && !failed; i++) failed = mg_world_step(w) != MG_OK;
+  const double t = now_s() - t0;
+  if (failed) fprintf(stderr, "maglev bench: the workload failed: %s\n", mg_world_error(w));
+  const mg_world_timing b = mg_world_timing_get(w);
+  const mg_em_timing eb = mg_world_em(w) ? mg_em_timing_get(mg_world_em(w)) : (mg_em_timing){0};
+  const double k = 1e6 / steps;
+  r->us = k * t;
+  r->ode = k * (b.ode - a.ode);
+  r->em = k * (b.em - a.em);
+  r->forces = k * (b.forces - a.forces);
+  r->output = k * (b.output - a.output);
+  r->mutual = k * (eb.mutual - ea.mutual);
+  r->circuit = k * (eb.circuit - ea.circuit);
+  r->emforce = k * (eb.force - ea.force);
+  mg_world_destroy(w);
+  mg_model_destroy(m);
+  return failed;
+}
+
+static const char *bench_help =
+    "usage: maglev bench [--quick] [--scenes DIR]\n"
+    "\n"
+    "Runs fixed reference workloads and prints, for each, microseconds per step split by phase\n"
+    "(ODE step; EM mutual inductances, circuits, forces and the rest of the EM step; suspension\n"
+    "and levitation forces; checks and outputs), steps per second and the real-time factor\n"
+    "(simulated seconds per wall-clock second, one core). Workloads: the elastic chain alone;\n"
+    "the rigid train with levitation: linear; the rigid train with circuits (3 and 6 cars); the\n"
+    "full study case (3 cars, 4 bogies, 32 SC coils, elastic middle car, curve; the study's dt).\n"
+    "The last line reads `real-time factor: X.XX (full study case)`.\n"
+    "\n"
+    "  --quick        fewer steps (about 5 s in all)\n"
+    "  --scenes DIR   the scenes folder (default: scenes, else the source tree's)\n";
+
+int mg_cmd_bench(int argc, char **argv) {
+  int quick = 0, bad = 0;
+  const char *dir = NULL;
+  for (int i = 1; i < argc; i++) {
+    const char *v;
+    if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+      fputs(bench_help, stdout);
+      return 0;
+    } else if (!strcmp(argv[i], "--quick")) {
+      quick = 1;
+    } else if (mg_cli_opt(argc, argv, &i, "--scenes", &v, &bad)) {
+      dir = v;
+    } else {
+      fprintf(stderr, "maglev bench: unknown argument '%s'\n%s", argv[i], bench_help);
+      return 2;
+    }
+    if (bad) return 2;
+  }
+  if (!dir) dir = access("scenes/paper/curve-500-elastic.yaml", R_OK) == 0 ? "scenes" : MG_SOURCE_SCENES;
+  char ref[1024], full[1024];
+  snprintf(ref, sizeof ref, "%s/train/reference.yaml", dir);
+  snprintf(full, sizeof full, "%s/paper/curve-500-elastic.yaml", dir);
+  const long n = quick ? 1000 : 6000;
+
+  /* Workloads as scene texts extending the shipped scenes. */
+  char six[2048];
+  snprintf(six, sizeof six,
+           "extends: %s\ntrain:\n  levitation: circuits\n  cars:\n"
+           "    car3: {length: 24.3, mass_from_beam: true, front_support: 0, rear_support: 24.3}\n"
+           "    car4: {length: 24.3, mass_from_beam: true, front_support: 0, rear_support: 24.3}\n"
+           "    car5: {length: 24.3, mass_from_beam: true, front_support: 0, rear_support: 24.3}\n"
+           "    car6: {length: 28.0, mass: 20000, box: [28.0, 2.9, 3.1], front_support: 0, rear_support: 21.0}\n",
+           ref);
+  char lin[1100], circ[1100], fullt[1100];
+  snprintf(lin, sizeof lin, "extends: %s\n", ref);
+  snprintf(circ, sizeof circ, "extends: %s\ntrain: {levitation: circuits}\n", ref);
+  snprintf(fullt, sizeof fullt, "extends: %s\n", full);
+  struct {
+    const char *name, *text;
+    int chain;
+  } work[] = {
+      {"elastic chain alone (37 nodes)", fullt, 1},
+      {"rigid train, linear (3 cars)", lin, 0},
+      {"rigid train, circuits (3 cars)", circ, 0},
+      {"rigid train, circuits (6 cars)", six, 0},
+      {"full study case (elastic, curve)", fullt, 0},
+  };
+  machine();
+  printf("%ld timed steps per workload after 200 warm-up steps; times in microseconds per step\n\n", n);
+  printf("%-34s %6s %8s %7s %7s %7s %7s %7s %7s %7s %9s %7s\n", "workload", "steps", "total", "ODE", "EM-mut",
+         "EM-circ", "EM-frc", "forces", "output", "EM-rest", "steps/s", "RTF");
+  double rtf_full = 0;
+  for (size_t k = 0; k < sizeof work / sizeof work[0]; k++) {
+    static mg_scene sc;
+    mg_diag d = {0};
+    if (mg_scene_load_string(work[k].text, "bench.yaml", ".", &sc, &d) != MG_OK) {
+      char buf[2048];
+      fprintf(stderr, "maglev bench: %s\n", mg_diag_format(&d, buf, sizeof buf));
+      return 2;
+    }
+    result r;
+    int rc = work[k].chain ? bench_chain(&sc, n, &r) : bench_world(&sc, n, &r);
+    if (rc) return 1;
+    print_row(work[k].name, n, sc.dt, &r);
+    rtf_full = sc.dt / (1e-6 * r.us);
+    fflush(stdout);
+  }
+  printf("\nreal-time factor: %.2f (full study case)\n", rtf_full);
+  return 0;
+}
