@@ -28,11 +28,14 @@ add_executable(maglev_cli
   main.c
   cli.c
   cmd_run.c
+  cmd_bench.c
   cmd_spectrum.c cmd_compare.c
   cmd_modes.c cmd_calibrate.c
   cmd_emcurve.c
 )
 set_target_properties(maglev_cli PROPERTIES OUTPUT_NAME maglev)
+# `maglev bench` finds the shipped scenes in the source tree when not run from it.
+target_compile_definitions(maglev_cli PRIVATE MG_SOURCE_SCENES="${CMAKE_SOURCE_DIR}/scenes")
 target_link_libraries(maglev_cli PRIVATE maglev)
 # Recorded runs: replay everywhere; rendering only with the optional renderer (MG_HAVE_RENDER).
 target_sources(maglev_cli PRIVATE cmd_replay.c cmd_render.c)
