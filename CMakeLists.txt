@@ -55,6 +55,7 @@ if(MG_BUILD_RENDER)
   add_subdirectory(render)
 endif()
 add_subdirectory(tools)
+add_subdirectory(bench)
 add_subdirectory(examples)
 
 if(MG_BUILD_TESTS)
