@@ -19,6 +19,13 @@ typedef struct susp_spring {
   double c[3];    /* damping [N s/m] */
 } susp_spring;
 
+/* A yaw damper between a car body (or end node) and a bogie: torque about the bogie's vertical
+ * axis proportional to their relative yaw rate. */
+typedef struct yaw_damper {
+  dBodyID car, bogie;
+  double c;       /* [N m s/rad] */
+} yaw_damper;
+
 struct mg_train {
   dWorldID world;
   int ncar, nbogie;
@@ -28,6 +35,8 @@ struct mg_train {
   dBodyID car_cg[MG_MAX_CARS];
   int nspring;
   susp_spring spring[MAX_SPRINGS];
+  int ndamper;
+  yaw_damper damper[MG_MAX_CARS * 2];
   int nbody;
   dBodyID body[MAX_BODIES];
   char name[MAX_BODIES][32];
@@ -242,6 +251,8 @@ mg_train *mg_train_create(dWorldID w, const mg_model *m, const mg_guideway *gw,
       }
       double pc[3] = {x, 0, -h};
       add_spring(t, cb, pc, t->bogie[end->bogie], 0, end->kx, 0, 0, end->cx, 0, 0);
+      if (c->suspension.yaw_damping > 0)
+        t->damper[t->ndamper++] = (yaw_damper){cb, t->bogie[end->bogie], c->suspension.yaw_damping};
     }
   }
   return t;
@@ -273,6 +284,16 @@ void mg_train_apply_suspension(mg_train *t) {
     dBodyVectorToWorld(s->bogie, fl[0], fl[1], fl[2], fw);
     dBodyAddForceAtPos(s->car, fw[0], fw[1], fw[2], pcw[0], pcw[1], pcw[2]);
     dBodyAddForceAtPos(s->bogie, -fw[0], -fw[1], -fw[2], pbw[0], pbw[1], pbw[2]);
+  }
+  for (int i = 0; i < t->ndamper; i++) {
+    const yaw_damper *y = &t->damper[i];
+    const dReal *R = dBodyGetRotation(y->bogie);
+    const double z[3] = {R[2], R[6], R[10]}; /* the bogie's vertical axis */
+    const dReal *wb = dBodyGetAngularVel(y->bogie), *wc = dBodyGetAngularVel(y->car);
+    const double rate = (wb[0] - wc[0]) * z[0] + (wb[1] - wc[1]) * z[1] + (wb[2] - wc[2]) * z[2];
+    const double tq = -y->c * rate;
+    dBodyAddTorque(y->bogie, tq * z[0], tq * z[1], tq * z[2]);
+    dBodyAddTorque(y->car, -tq * z[0], -tq * z[1], -tq * z[2]);
   }
 }
 

@@ -56,6 +56,9 @@ static const mg_schema_row suspension_rows[] = {
       "damping of the longitudinal link at each car end"),
     D(mg_suspension_def, "height", height, 1.3, 0, 5, 0, "m",
       "height of the car's centre of gravity above the bogie reference point (SC coil centres)"),
+    D(mg_suspension_def, "yaw_damping", yaw_damping, 1.0e5, 0, INF, 0, "N m s/rad",
+      "yaw damper between each car end and its bogie (e.g. two 35 kN s/m dampers at +-1.2 m); the EDS guidance "
+      "alone leaves the bogies' yaw-sway mode unstable at 500 km/h, see docs/electromag.md"),
 };
 static TABLE(suspension_table, "suspension", "secondary suspension of one car", suspension_rows);
 

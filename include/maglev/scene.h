@@ -34,6 +34,7 @@ typedef struct mg_suspension_def {
   double link_stiffness;  /* longitudinal link stiffness per car end [N/m] */
   double link_damping;    /* longitudinal link damping per car end [N s/m] */
   double height;          /* car CG height above its support points (bogie reference) [m] */
+  double yaw_damping;     /* yaw damper between the car end and its bogie [N m s/rad] */
 } mg_suspension_def;
 
 typedef struct mg_car_def {
