@@ -9,3 +9,4 @@ mg_test(test_curve SOURCES test_curve.c CASES balance_speed cant_deficiency_sign
 mg_test(test_paper SOURCES test_paper.c LABELS paper
         CASES straight_coil_rigid straight_coil_elastic straight_panel_rigid straight_panel_elastic
               curve_500_rigid curve_500_elastic curve_400_rigid curve_400_elastic)
+mg_test(test_stability SOURCES test_stability.c CASES decays_with_yaw_dampers grows_without_yaw_dampers)
