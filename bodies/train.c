@@ -26,6 +26,13 @@ typedef struct yaw_damper {
   double c;       /* [N m s/rad] */
 } yaw_damper;
 
+/* An anti-roll bar between a car body (or end node) and a bogie: torque about the bogie's
+ * longitudinal axis proportional to their relative roll angle (0 in the design position). */
+typedef struct roll_bar {
+  dBodyID car, bogie;
+  double k;       /* [N m/rad] */
+} roll_bar;
+
 struct mg_train {
   dWorldID world;
   int ncar, nbogie;
@@ -37,6 +44,8 @@ struct mg_train {
   susp_spring spring[MAX_SPRINGS];
   int ndamper;
   yaw_damper damper[MG_MAX_CARS * 2];
+  int nbar;
+  roll_bar bar[MG_MAX_CARS * 2];
   int nbody;
   dBodyID body[MAX_BODIES];
   char name[MAX_BODIES][32];
@@ -253,6 +262,7 @@ mg_train *mg_train_create(dWorldID w, const mg_model *m, const mg_guideway *gw,
       add_spring(t, cb, pc, t->bogie[end->bogie], 0, end->kx, 0, 0, end->cx, 0, 0);
       if (c->suspension.yaw_damping > 0)
         t->damper[t->ndamper++] = (yaw_damper){cb, t->bogie[end->bogie], c->suspension.yaw_damping};
+      if (end->kroll > 0) t->bar[t->nbar++] = (roll_bar){cb, t->bogie[end->bogie], end->kroll};
     }
   }
   return t;
@@ -294,6 +304,19 @@ void mg_train_apply_suspension(mg_train *t) {
     const double tq = -y->c * rate;
     dBodyAddTorque(y->bogie, tq * z[0], tq * z[1], tq * z[2]);
     dBodyAddTorque(y->car, -tq * z[0], -tq * z[1], -tq * z[2]);
+  }
+  for (int i = 0; i < t->nbar; i++) {
+    const roll_bar *r = &t->bar[i];
+    const dReal *Rb = dBodyGetRotation(r->bogie), *Rc = dBodyGetRotation(r->car);
+    /* The car's y and z axes in the bogie frame: roll = atan2(z_y, z_z) of the car's z axis. */
+    const double cz[3] = {Rc[2], Rc[6], Rc[10]};
+    const double zy = Rb[1] * cz[0] + Rb[5] * cz[1] + Rb[9] * cz[2];
+    const double zz = Rb[2] * cz[0] + Rb[6] * cz[1] + Rb[10] * cz[2];
+    const double roll = atan2(-zy, zz); /* rotation of the car about the bogie's x axis */
+    const double tq = -r->k * roll;
+    const double x[3] = {Rb[0], Rb[4], Rb[8]};
+    dBodyAddTorque(r->car, tq * x[0], tq * x[1], tq * x[2]);
+    dBodyAddTorque(r->bogie, -tq * x[0], -tq * x[1], -tq * x[2]);
   }
 }
 

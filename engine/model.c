@@ -61,14 +61,38 @@ mg_model *mg_model_create(const mg_scene *scene, mg_diag *diag) {
     const double xf = mc->cg_from_front - c->front_support, xr = mc->cg_from_front - c->rear_support;
     const double share[2] = {-xr / (xf - xr), xf / (xf - xr)};
     const double wb = two_pi * c->suspension.bounce_hz, ws = two_pi * c->suspension.sway_hz;
+    /* Lateral stiffness: the air springs act `height` below the CG, so sway couples with roll
+     * (roll stiffness R = Kz b^2 from the vertical springs at +-b plus the anti-roll bars, minus
+     * m g h: the preloaded springs' lever arm grows as the car rolls about its CG). ky is
+     * chosen so that the lower sway-roll mode sits at sway_hz: det(K - w^2 M) = 0 for
+     * K = [[ky, ky h], [ky h, ky h^2 + R]], M = diag(m, Ix) gives
+     * ky = w^2 m (R - w^2 Ix) / (R - w^2 (Ix + m h^2)); w^2 is then the lower root if and only if
+     * R > w^2 (Ix + m h^2) (no lateral stiffness can lift the lower mode above the roll about the
+     * spring height). */
+    const double Kz = mc->mass * wb * wb, b = c->suspension.spring_y, h = c->suspension.height;
+    const double Ix = mc->inertia[0], w2 = ws * ws;
+    const double Rr = Kz * b * b + c->suspension.roll_stiffness - mc->mass * g * h;
+    const double Rmin = w2 * (Ix + mc->mass * h * h);
+    if (!(Rr > Rmin)) {
+      mg_diag_set(diag, MG_ERR_INPUT, scene->path, c->line, 1,
+                  "train.cars.%s.suspension: the lower sway-roll mode cannot reach sway_hz = %g Hz: the roll "
+                  "stiffness (air springs %.4g + roll_stiffness %.4g - m g h %.4g N m/rad) must exceed %.4g "
+                  "N m/rad; set roll_stiffness above %.4g N m/rad, or lower sway_hz",
+                  c->name, c->suspension.sway_hz, Kz * b * b, c->suspension.roll_stiffness, mc->mass * g * h,
+                  Rmin, Rmin - Kz * b * b + mc->mass * g * h);
+      free(m);
+      return NULL;
+    }
+    const double Ky = w2 * mc->mass * (Rr - w2 * Ix) / (Rr - Rmin);
     for (int e = 0; e < 2; e++) {
       mg_car_end *end = &mc->end[e];
       end->bogie = i + e;
       end->x = e == 0 ? xf : xr;
       end->kz = share[e] * mc->mass * wb * wb;
-      end->ky = share[e] * mc->mass * ws * ws;
+      end->ky = share[e] * Ky;
       end->cz = share[e] * 2.0 * c->suspension.damping_ratio_vertical * mc->mass * wb;
-      end->cy = share[e] * 2.0 * c->suspension.damping_ratio_lateral * mc->mass * ws;
+      end->cy = share[e] * 2.0 * c->suspension.damping_ratio_lateral * sqrt(Ky * mc->mass);
+      end->kroll = share[e] * c->suspension.roll_stiffness;
       end->kx = c->suspension.link_stiffness;
       end->cx = c->suspension.link_damping;
       end->load = share[e] * mc->mass * g;

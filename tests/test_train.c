@@ -114,6 +114,71 @@ static void bounce_frequency(void) {
   mg_model_destroy(m);
 }
 
+/* Lateral free vibration with the bogies held and the dampers off, started along the lower
+ * sway-roll mode shape (from the 2-DOF model with the model's stiffnesses): the frequency
+ * matches suspension.sway_hz, and the analytic lower eigenvalue of that 2-DOF model. */
+static void sway_frequency(void) {
+  static mg_scene s;
+  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n"
+            "train:\n  cars:\n"
+            "    car1: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0, yaw_damping: 0}}\n"
+            "    car2: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0, yaw_damping: 0}}\n"
+            "    car3: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0, yaw_damping: 0}}\n",
+            &s);
+  mg_diag d = {0};
+  mg_model *m = mg_model_create(&s, &d);
+  CHECK(m != NULL, "model: %s", d.message);
+  if (!m) return;
+  mg_world_opts o = mg_world_opts_default();
+  o.hold_bogies = 1;
+  mg_world *w = mg_world_create(m, &o, &d);
+  const char *names[3] = {"car1", "car2", "car3"};
+  double want[3];
+  for (int c = 0; c < 3; c++) {
+    const mg_model_car *mc = &m->car[c];
+    const double ky = mc->end[0].ky + mc->end[1].ky, kz = mc->end[0].kz + mc->end[1].kz;
+    const double h = s.car[c].suspension.height, b = s.car[c].suspension.spring_y;
+    const double mm = mc->mass, Ix = mc->inertia[0];
+    /* 2-DOF sway-roll model: roll stiffness R of the vertical springs, the anti-roll bars and the
+     * gravity term -m g h; eigenvalues of (ky - w2 m)(ky h^2 + R - w2 Ix) - ky^2 h^2 = 0. */
+    const double R = kz * b * b + mc->end[0].kroll + mc->end[1].kroll - mm * s.gravity * h;
+    const double A = mm * Ix, B = -(ky * Ix + mm * (ky * h * h + R)), C = ky * R;
+    const double w2 = (-B - sqrt(B * B - 4 * A * C)) / (2 * A);
+    want[c] = sqrt(w2) / (2 * M_PI);
+    const double ratio = -(ky - w2 * mm) / (ky * h); /* roll / sway of the mode */
+    dBodyID body = mg_world_body(w, mg_world_find_body(w, names[c]));
+    const dReal *v = dBodyGetLinearVel(body);
+    dBodySetLinearVel(body, v[0], 0.02, v[2]);
+    dBodySetAngularVel(body, 0.02 * ratio, 0, 0);
+  }
+  double prev[3] = {0, 0, 0}, first[3] = {-1, -1, -1}, last[3] = {0, 0, 0};
+  int crossings[3] = {0, 0, 0};
+  for (int i = 0; i < (int)(8.0 / s.dt); i++) {
+    CHECK(mg_world_step(w) == MG_OK, "step: %s", mg_world_error(w));
+    const double t = mg_world_time(w);
+    for (int c = 0; c < 3; c++) {
+      const double y = dBodyGetPosition(mg_world_body(w, mg_world_find_body(w, names[c])))[1];
+      if (i > 0 && prev[c] < 0 && y >= 0) {
+        const double tc = t - s.dt * y / (y - prev[c]);
+        if (first[c] < 0) first[c] = tc;
+        last[c] = tc;
+        crossings[c]++;
+      }
+      prev[c] = y;
+    }
+  }
+  for (int c = 0; c < 3; c++) {
+    CHECK(crossings[c] >= 5, "%s: %d crossings", names[c], crossings[c]);
+    const double got = (crossings[c] - 1) / (last[c] - first[c]);
+    printf("  %s lower sway-roll mode %.4f Hz (2-DOF analytic %.4f Hz, sway_hz %.2f)\n", names[c], got, want[c],
+           s.car[c].suspension.sway_hz);
+    CHECK_REL(got, want[c], 0.01, names[c]);
+    CHECK_REL(want[c], s.car[c].suspension.sway_hz, 1e-9, "model tuning");
+  }
+  mg_world_destroy(w);
+  mg_model_destroy(m);
+}
+
 /* Golden determinism: the state hash after 2000 steps is the same in two worlds of one process
  * and equals the value stored in tests/golden/determinism.txt (regenerate: see that file). */
 static void determinism(void) {
@@ -176,5 +241,5 @@ static void divergence_stops_cleanly(void) {
   CHECK(!strcmp(status, "failed"), "summary status '%s'", status);
 }
 
-MGT_MAIN(MGT_CASE(static_deflection), MGT_CASE(bounce_frequency), MGT_CASE(determinism),
+MGT_MAIN(MGT_CASE(static_deflection), MGT_CASE(bounce_frequency), MGT_CASE(sway_frequency), MGT_CASE(determinism),
          MGT_CASE(divergence_stops_cleanly))

@@ -20,6 +20,7 @@ typedef struct mg_car_end {
   double kz, ky;        /* total vertical / lateral stiffness of the end (both springs) [N/m] */
   double cz, cy;        /* total vertical / lateral damping of the end [N s/m] */
   double kx, cx;        /* longitudinal link [N/m], [N s/m] */
+  double kroll;         /* anti-roll bar between the car end and the bogie [N m/rad] */
   double load;          /* static vertical load on the end [N] */
 } mg_car_end;
 

@@ -27,7 +27,7 @@ typedef enum mg_stepper_kind { MG_STEP_QUICK = 0, MG_STEP_EXACT = 1 } mg_stepper
  * sway on the suspension sit at the given frequencies with the bogies held fixed. */
 typedef struct mg_suspension_def {
   double bounce_hz;       /* vertical natural frequency of the car on its springs [Hz] */
-  double sway_hz;         /* lateral natural frequency [Hz] */
+  double sway_hz;         /* frequency of the lower sway-roll mode [Hz] */
   double damping_ratio_vertical; /* [-] */
   double damping_ratio_lateral;  /* [-] */
   double spring_y;        /* lateral position of the air springs [m] */
@@ -35,6 +35,7 @@ typedef struct mg_suspension_def {
   double link_damping;    /* longitudinal link damping per car end [N s/m] */
   double height;          /* car CG height above its support points (bogie reference) [m] */
   double yaw_damping;     /* yaw damper between the car end and its bogie [N m s/rad] */
+  double roll_stiffness;  /* anti-roll bars of the whole car (split over its ends by load) [N m/rad] */
 } mg_suspension_def;
 
 typedef struct mg_car_def {

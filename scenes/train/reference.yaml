@@ -1,6 +1,7 @@
 # The reference train of SPEC §1: three car bodies on four articulated bogies,
 #   B1 -- car 1 (lead) -- B2 -- car 2 (middle) -- B3 -- car 3 (tail) -- B4
-# with the secondary suspension tuned to 1.2 Hz bounce and sway at 15 % damping.
+# with the secondary suspension tuned to 1.2 Hz bounce and (lower sway-roll mode) sway at 15 %
+# damping; anti-roll bars make that sway tuning possible.
 # Every other scene extends this file; it runs as it is (levitation: linear, straight guideway).
 name: reference
 description: reference three-car train on four articulated bogies, linear levitation, straight guideway
@@ -10,7 +11,7 @@ simulation:
   duration: 5.0
   settle: 2.0
   stepper: quickstep
-  iterations: 20
+  iterations: 40            # QuickStep: 40 iterations match dWorldStep accelerations (20 add solver noise)
 train:
   speed_kmh: 500
   start_s: 200.0
@@ -23,12 +24,14 @@ train:
       box: [28.0, 2.9, 3.1]
       front_support: 7.0      # B1 sits 21.0 m ahead of the inner end (B2)
       rear_support: 28.0
+      suspension: {roll_stiffness: 3.5e6}   # anti-roll bars: lower sway-roll mode at 1.2 Hz
     car2:
       body: rigid
       length: 24.3
       mass_from_beam: true    # the rigid variant has the elastic model's mass and inertia
       front_support: 0.0
       rear_support: 24.3
+      suspension: {roll_stiffness: 2.8e6}
     car3:
       body: rigid
       length: 28.0
@@ -36,6 +39,7 @@ train:
       box: [28.0, 2.9, 3.1]
       front_support: 0.0
       rear_support: 21.0
+      suspension: {roll_stiffness: 3.5e6}
   bogie:
     mass: 5600
     box: [4.8, 3.0, 1.0]
