@@ -1,7 +1,8 @@
 /* Lateral stability of the train on the EDS (levitation: circuits, 500 km/h): after a lateral
  * kick of every bogie, the bogies' sway decays with the yaw dampers and grows without them (the
  * EDS guidance's sway-yaw coupling through the ground coils' L/R feeds the bogie yaw mode at
- * about 5 Hz; measured growth rate +0.9 1/s without dampers, -1.4 1/s with 1e5 N m s/rad). */
+ * about 5 Hz; measured growth rate +0.9 1/s without dampers and anti-roll bars, -1.4 1/s with
+ * 1e5 N m s/rad; the anti-roll bars slow the growth, they do not remove it). */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,8 +10,8 @@
 #include "maglev/maglev.h"
 #include "mgtest.h"
 
-/* Largest |sway| of any bogie in [0, 0.5 s) and in [2.5 s, 3 s) after the kick. */
-static void kick(double yaw_damping, double *early, double *late) {
+/* Largest |sway| of any bogie in [0, 0.5 s) and in the last 0.5 s of T seconds after the kick. */
+static void kick(double yaw_damping, double T, double *early, double *late) {
   char text[1024];
   snprintf(text, sizeof text,
            "extends: scenes/train/reference.yaml\nsimulation: {settle: 0.5}\ntrain:\n  levitation: circuits\n"
@@ -32,7 +33,7 @@ static void kick(double yaw_damping, double *early, double *late) {
     dBodySetLinearVel(body, v[0], v[1] + 0.02, v[2]);
   }
   *early = *late = 0;
-  const long n = (long)(3.0 / s.dt);
+  const long n = (long)(T / s.dt);
   for (long i = 0; i < n; i++) {
     if (mg_world_step(w) != MG_OK) {
       *late = 1.0; /* touched the wall: certainly not decaying */
@@ -42,7 +43,7 @@ static void kick(double yaw_damping, double *early, double *late) {
     for (int b = 0; b < o->nbogie; b++) {
       const double a = fabs(o->bogie_sway[b]);
       if (o->t < 0.5 && a > *early) *early = a;
-      if (o->t >= 2.5 && a > *late) *late = a;
+      if (o->t >= T - 0.5 && a > *late) *late = a;
     }
   }
   mg_world_destroy(w);
@@ -51,7 +52,7 @@ static void kick(double yaw_damping, double *early, double *late) {
 
 static void decays_with_yaw_dampers(void) {
   double e, l;
-  kick(1.0e5, &e, &l);
+  kick(1.0e5, 3.0, &e, &l);
   printf("  with yaw dampers: max sway %.3g m early, %.3g m late\n", e, l);
   CHECK(e > 1e-4, "the kick moved the bogies (%g m)", e);
   CHECK(l < 0.5 * e, "sway did not decay: %g m late vs %g m early", l, e);
@@ -59,7 +60,7 @@ static void decays_with_yaw_dampers(void) {
 
 static void grows_without_yaw_dampers(void) {
   double e, l;
-  kick(0.0, &e, &l);
+  kick(0.0, 8.0, &e, &l);
   printf("  without yaw dampers: max sway %.3g m early, %.3g m late\n", e, l);
   CHECK(l > 1.5 * e, "expected the known EDS yaw instability: %g m late vs %g m early", l, e);
 }
