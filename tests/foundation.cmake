@@ -11,3 +11,15 @@ mg_test(test_paper SOURCES test_paper.c LABELS paper
               curve_500_rigid curve_500_elastic curve_400_rigid curve_400_elastic)
 mg_test(test_stability SOURCES test_stability.c CASES decays_with_yaw_dampers grows_without_yaw_dampers)
 mg_test(test_elastic SOURCES test_elastic.c CASES quickstep_matches_direct)
+
+# Each public header compiles on its own (and twice: include guards), as C11 with warnings as
+# errors: one ctest entry per header, so a failure names it.
+set(MG_PUBLIC_HEADERS base beam em guideway json maglev model record render run scene signal train world)
+foreach(h ${MG_PUBLIC_HEADERS})
+  set(src ${CMAKE_CURRENT_BINARY_DIR}/header_${h}.c)
+  file(WRITE ${src} "#include \"maglev/${h}.h\"\n#include \"maglev/${h}.h\"\nint mg_header_check(void);\nint mg_header_check(void) { return 0; }\n")
+  add_test(NAME header.${h}
+           COMMAND ${CMAKE_C_COMPILER} -std=c11 -pedantic -Wall -Wextra -Werror -DdDOUBLE -fsyntax-only
+                   -I${CMAKE_SOURCE_DIR}/include ${src})
+  set_tests_properties(header.${h} PROPERTIES LABELS quick)
+endforeach()
