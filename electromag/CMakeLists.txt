@@ -7,5 +7,10 @@ mg_area_library(mg_electromag
   em.c
   em_curve.c
   em_table.c
+  em_batch.c
 )
 target_link_libraries(mg_electromag PUBLIC mg_base)
+# mg_em_step spreads its per-bogie phases over em.threads threads (mg_em_def.threads)
+if(OpenMP_C_FOUND)
+  target_link_libraries(mg_electromag PUBLIC OpenMP::OpenMP_C)
+endif()

@@ -49,8 +49,20 @@ typedef struct em_bogie {
   int nunit;
   em_unit *unit;             /* [maxunit] */
   double *mg;                /* [2][nsc][maxunit][2 loops][4: M, dM/dx, dM/dy, dM/dz] */
+  /* batched rectangle pairs of this step: levitation loops (index into mg) and LSM coils */
+  int npair;
+  int *pmap;                 /* [maxpair] offset in mg of the pair's M */
+  double *pr, *pm, *pg;      /* [maxpair][3] relative positions, [maxpair] M, [maxpair][3] gradients */
+  int nlsm;
+  int *lsm_wk;               /* [maxlsm] w * nsc + k of each LSM pair */
+  double *lsm_f;             /* [maxlsm] I_SC I_LSM of each LSM pair [A^2] */
+  em_panel **lsm_p;          /* [maxlsm] its panel */
+  double *lr, *lg;           /* [maxlsm][3] relative positions, gradients */
+  double *work;              /* mg_em_rect_batch scratch */
   double f_lev[3], f_lsm[3], force[3], torque[3];
   double lsm_Ia, e_int, drag_prev, joule;
+  int rc;                    /* error of this bogie in the last step (0: none), message in err */
+  char err[400];
 } em_bogie;
 
 struct mg_em {
@@ -60,7 +72,7 @@ struct mg_em {
   uint64_t seed;
   mg_em_circuit circ;
   double gap, touch_gap, half_window, lsm_kt;
-  int maxunit, maxpanel;
+  int maxunit, maxpanel, maxpair, maxlsm, threads;
   em_bogie *bog;
   /* ring of unit states, indexed by g & mask */
   int cap;
@@ -120,6 +132,7 @@ mg_em_def mg_em_def_default(void) {
   d.coil_error = 0;
   d.panel_error = 0;
   d.offsets_file[0] = 0;
+  d.threads = 1;
   mg_em_circuit_fill(&d, MG_EM_CIRCUIT_CROSS);
   return d;
 }
@@ -254,7 +267,7 @@ mg_em *mg_em_create(const mg_em_def *def_in, const mg_guideway *gw, int nbogie, 
                 def->lev_height, def->lev_offset);
   const double L = gw->def.panel_length;
   if (L - (def->lev_per_panel - 1) * def->lev_pitch < def->lev_length)
-    return fail(em, diag, "em.lev_per_panel: %d coils at %g m pitch do not fit a %g m panel without overlapping",
+    return fail(em, diag, "em.lev_per_panel: %d coils at %g m pitch do not fit a guideway.panel_length = %g m panel without overlapping",
                 def->lev_per_panel, def->lev_pitch, L);
   if (def->circuit == MG_EM_CIRCUIT_CROSS) NEED_POS(cable_resistance);
   if (def->lsm_on || def->lsm_current > 0) {
@@ -313,6 +326,13 @@ mg_em *mg_em_create(const mg_em_def *def_in, const mg_guideway *gw, int nbogie, 
   const double spacing = fmin(def->lev_pitch, L - (def->lev_per_panel - 1) * def->lev_pitch);
   em->maxunit = (int)ceil(2 * em->half_window / spacing) + 4;
   em->maxpanel = (int)ceil(2 * em->half_window / L) + 2;
+  em->maxpair = 2 * em->nsc * em->maxunit * 2;
+  {
+    const double lsp = fmin(def->lsm_pitch, L - (def->lsm_per_panel - 1) * def->lsm_pitch);
+    em->maxlsm = (def->lsm_on || def->lsm_current > 0) ? 2 * em->nsc * ((int)ceil(2 * em->half_window / lsp) + 4) : 0;
+  }
+  if (def->threads < 1) return fail(em, diag, "em.threads must be >= 1, got %d", def->threads);
+  em->threads = def->threads;
   em->lsm_kt = (def->lsm_on || def->lsm_current > 0) ? lsm_thrust_constant(def, em->gap) : 0;
   if (def->tables) {
     /* ranges: along-track offsets up to the coupling range (or the window), lateral distance up
@@ -363,7 +383,19 @@ mg_em *mg_em_create(const mg_em_def *def_in, const mg_guideway *gw, int nbogie, 
     B->panel = calloc((size_t)em->maxpanel, sizeof(em_panel));
     B->unit = calloc((size_t)em->maxunit, sizeof(em_unit));
     B->mg = calloc((size_t)(2 * em->nsc * em->maxunit * 2 * 4), sizeof(double));
-    if (!B->panel || !B->unit || !B->mg) {
+    const size_t np = (size_t)em->maxpair, nl = (size_t)em->maxlsm + 1;
+    B->pmap = malloc(np * sizeof(int));
+    B->pr = malloc(3 * np * sizeof(double));
+    B->pm = malloc(np * sizeof(double));
+    B->pg = malloc(3 * np * sizeof(double));
+    B->lsm_wk = malloc(nl * sizeof(int));
+    B->lsm_f = malloc(nl * sizeof(double));
+    B->lsm_p = malloc(nl * sizeof(em_panel *));
+    B->lr = malloc(3 * nl * sizeof(double));
+    B->lg = malloc(3 * nl * sizeof(double));
+    B->work = malloc(mg_em_rect_batch_work(em->maxpair > em->maxlsm ? em->maxpair : em->maxlsm) * sizeof(double));
+    if (!B->panel || !B->unit || !B->mg || !B->pmap || !B->pr || !B->pm || !B->pg || !B->lsm_wk ||
+        !B->lsm_f || !B->lsm_p || !B->lr || !B->lg || !B->work) {
       mg_diag_set(diag, MG_ERR_NOMEM, NULL, 0, 0, "out of memory");
       mg_em_destroy(em);
       return NULL;
@@ -385,6 +417,16 @@ void mg_em_destroy(mg_em *em) {
       free(em->bog[b].panel);
       free(em->bog[b].unit);
       free(em->bog[b].mg);
+      free(em->bog[b].pmap);
+      free(em->bog[b].pr);
+      free(em->bog[b].pm);
+      free(em->bog[b].pg);
+      free(em->bog[b].lsm_wk);
+      free(em->bog[b].lsm_f);
+      free(em->bog[b].lsm_p);
+      free(em->bog[b].lr);
+      free(em->bog[b].lg);
+      free(em->bog[b].work);
     }
   free(em->bog);
   free(em->tag);
@@ -435,6 +477,33 @@ static int step_error(mg_em *em, double t, int b, const char *fmt, ...) {
   return MG_ERR_NUMERIC;
 }
 
+/* Records an error of bogie b (called from the per-bogie phases, possibly on a worker thread:
+ * the message is reported by flush_errors in bogie order). */
+static int bogie_error(mg_em *em, double t, int b, const char *fmt, ...) __attribute__((format(printf, 4, 5)));
+static int bogie_error(mg_em *em, double t, int b, const char *fmt, ...) {
+  em_bogie *B = &em->bog[b];
+  char msg[300];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  snprintf(B->err, sizeof B->err, "em: t = %.6f s, bogie %d: %s", t, b, msg);
+  B->rc = MG_ERR_NUMERIC;
+  return MG_ERR_NUMERIC;
+}
+
+/* The first bogie's error of a per-bogie phase (bogie order, whatever the threads): logged and
+ * returned; 0 if none. */
+static int flush_errors(mg_em *em) {
+  for (int b = 0; b < em->nbogie; b++)
+    if (em->bog[b].rc) {
+      snprintf(em->err, sizeof em->err, "%s", em->bog[b].err);
+      mg_log(MG_LOG_ERROR, "%s", em->err);
+      return em->bog[b].rc;
+    }
+  return 0;
+}
+
 /* Gathers one bogie: SC centres, track position, panels and active units of its window. */
 static int gather(mg_em *em, int b, double t) {
   em_bogie *B = &em->bog[b];
@@ -442,9 +511,9 @@ static int gather(mg_em *em, int b, double t) {
   const mg_em_body_state *st = &B->st;
   for (int i = 0; i < 3; i++)
     if (!isfinite(st->pos[i]) || !isfinite(st->vel[i]))
-      return step_error(em, t, b, "non-finite position or velocity");
+      return bogie_error(em, t, b, "non-finite position or velocity");
   for (int i = 0; i < 9; i++)
-    if (!isfinite(st->R[i])) return step_error(em, t, b, "non-finite rotation");
+    if (!isfinite(st->R[i])) return bogie_error(em, t, b, "non-finite rotation");
   for (int w = 0; w < 2; w++)
     for (int j = 0; j < em->nsc; j++) {
       const double p[3] = {(0.5 * (em->nsc - 1) - j) * d->sc_pitch, w ? -d->sc_y : d->sc_y, 0};
@@ -458,7 +527,7 @@ static int gather(mg_em *em, int b, double t) {
   const double slo = B->s - em->half_window, shi = B->s + em->half_window;
   const long k0 = mg_guideway_panel_index(&em->gw, slo), k1 = mg_guideway_panel_index(&em->gw, shi);
   B->npanel = (int)(k1 - k0 + 1);
-  if (B->npanel > em->maxpanel) return step_error(em, t, b, "internal: window spans too many panels");
+  if (B->npanel > em->maxpanel) return bogie_error(em, t, b, "internal: window spans too many panels");
   B->nunit = 0;
   const double Lp = em->gw.def.panel_length;
   for (int pi = 0; pi < B->npanel; pi++) {
@@ -480,7 +549,7 @@ static int gather(mg_em *em, int b, double t) {
     for (int j = 0; j < d->lev_per_panel; j++) {
       const double s = ps + mg_em_row_x(Lp, d->lev_per_panel, d->lev_pitch, j);
       if (s < slo || s > shi) continue;
-      if (B->nunit >= em->maxunit) return step_error(em, t, b, "internal: too many active coils");
+      if (B->nunit >= em->maxunit) return bogie_error(em, t, b, "internal: too many active coils");
       em_unit *U = &B->unit[B->nunit++];
       U->g = P->k * d->lev_per_panel + j;
       U->pi = pi;
@@ -518,48 +587,213 @@ static int unit_slot(mg_em *em, long g) {
   return slot;
 }
 
-int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, mg_em_wrench *out) {
+/* Mutual inductances and gradients of bogie b's SC coils with the loops of its window (into
+ * B->mg; pairs beyond the coupling range are zero), all pairs in one batch. Writes only B. */
+static int bogie_mutual(mg_em *em, int b, double t) {
   const mg_em_def *d = &em->def;
+  em_bogie *B = &em->bog[b];
+  const int nsc = em->nsc;
+  B->npair = 0;
+  for (int w = 0; w < 2; w++)
+    for (int k = 0; k < nsc; k++) {
+      const double sk = B->s + (0.5 * (nsc - 1) - k) * d->sc_pitch, rng = d->coupling_range;
+      for (int u = 0; u < B->nunit; u++) {
+        const em_unit *U = &B->unit[u];
+        const size_t off = (((size_t)w * nsc + k) * em->maxunit + u) * 8;
+        if (rng > 0 && fabs(U->s - sk) > rng) {
+          memset(&B->mg[off], 0, 8 * sizeof *B->mg);
+          continue;
+        }
+        const double *c = B->panel[U->pi].sc_loc[w][k];
+        const double gapk = (w ? 1 : -1) * (c[1] - U->y[w]);
+        if (!(gapk > em->touch_gap))
+          return bogie_error(em, t, b, "SC coil %d (%s) touches the %s wall: gap %.4g m", k,
+                             w ? "right" : "left", w ? "right" : "left", gapk);
+        for (int l = 0; l < 2; l++) {
+          const double ca[3] = {U->x[w], U->y[w], U->z[w] + (l ? -d->lev_offset : d->lev_offset)};
+          double *r = &B->pr[3 * B->npair];
+          for (int i = 0; i < 3; i++) r[i] = c[i] - ca[i];
+          B->pmap[B->npair++] = (int)off + 4 * l;
+        }
+      }
+    }
+  mg_em_rect_batch(em->tab[0].v ? &em->tab[0] : NULL, &em->tab[1], d->lev_length, d->lev_height,
+                   d->sc_length, d->sc_height, B->npair, B->pr, B->pm, B->pg, B->work);
+  for (int p = 0; p < B->npair; p++) {
+    double *mg = &B->mg[B->pmap[p]];
+    mg[0] = B->pm[p];
+    mg[1] = B->pg[3 * p], mg[2] = B->pg[3 * p + 1], mg[3] = B->pg[3 * p + 2];
+  }
+  return 0;
+}
+
+/* Forces of bogie b from the ground currents (levitation coils, then LSM coils) and its wrench.
+ * Reads the shared unit state, writes only B. */
+static int bogie_forces(mg_em *em, int b, double t, double dt) {
+  const mg_em_def *d = &em->def;
+  em_bogie *B = &em->bog[b];
+  const int nsc = em->nsc;
+  for (int w = 0; w < 2; w++)
+    for (int k = 0; k < nsc; k++) {
+      const double Ik = B->I[w][k];
+      double psi = 0;
+      for (int u = 0; u < B->nunit; u++) {
+        const em_unit *U = &B->unit[u];
+        const double *mg = &B->mg[(((size_t)w * nsc + k) * em->maxunit + u) * 8];
+        const double iu = em->iloop[U->slot * 4 + 2 * w], il = em->iloop[U->slot * 4 + 2 * w + 1];
+        double *f = B->panel[U->pi].f_loc[w][k];
+        for (int a = 0; a < 3; a++) f[a] += Ik * (iu * mg[1 + a] + il * mg[5 + a]);
+        psi += iu * mg[0] + il * mg[4];
+      }
+      B->psi[w][k] = psi;
+    }
+  double F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
+  for (int pi = 0; pi < B->npanel; pi++) {
+    em_panel *P = &B->panel[pi];
+    for (int w = 0; w < 2; w++)
+      for (int k = 0; k < nsc; k++) {
+        double fw[3];
+        for (int i = 0; i < 3; i++)
+          fw[i] = P->f_loc[w][k][0] * P->ax[w][0][i] + P->f_loc[w][k][1] * P->ax[w][1][i] +
+                  P->f_loc[w][k][2] * P->ax[w][2][i];
+        const double *c = B->sc_w[w][k];
+        const double r[3] = {c[0] - B->st.pos[0], c[1] - B->st.pos[1], c[2] - B->st.pos[2]};
+        for (int i = 0; i < 3; i++) F[i] += fw[i];
+        T[0] += r[1] * fw[2] - r[2] * fw[1];
+        T[1] += r[2] * fw[0] - r[0] * fw[2];
+        T[2] += r[0] * fw[1] - r[1] * fw[0];
+        memset(P->f_loc[w][k], 0, sizeof P->f_loc[w][k]);
+      }
+  }
+  memcpy(B->f_lev, F, sizeof F);
+  /* LSM: ideal three-phase current sources locked to this bogie's front SC coil */
+  memset(B->f_lsm, 0, sizeof B->f_lsm);
+  const double vdir = d->lsm_speed >= 0 ? 1.0 : -1.0;
+  if (d->lsm_on || d->lsm_current > 0) {
+    const double v = dot3(B->st.vel, B->tt) * vdir;
+    double Ia;
+    if (d->lsm_current > 0) {
+      Ia = d->lsm_current;
+    } else {
+      const double e = fabs(d->lsm_speed) - v;
+      if (dt > 0) B->e_int += e * dt;
+      const double fcmd = B->drag_prev + d->lsm_kp * e + d->lsm_ki * B->e_int;
+      Ia = em->lsm_kt != 0 ? fcmd / em->lsm_kt : 0;
+      if (Ia > d->lsm_current_max) Ia = d->lsm_current_max;
+      if (Ia < -d->lsm_current_max) Ia = -d->lsm_current_max;
+    }
+    B->lsm_Ia = Ia;
+    const double sref = B->s + vdir * 0.5 * (nsc - 1) * d->sc_pitch;
+    const double kx = MG_PI / d->sc_pitch, Lp = em->gw.def.panel_length;
+    /* the pairs in range, then one batch of gradients, then the sums in the same order */
+    B->nlsm = 0;
+    for (int pi = 0; pi < B->npanel; pi++) {
+      em_panel *P = &B->panel[pi];
+      const double ps = em->gw.def.panel_offset + P->k * Lp;
+      for (int j = 0; j < d->lsm_per_panel; j++) {
+        const double sj = ps + mg_em_row_x(Lp, d->lsm_per_panel, d->lsm_pitch, j);
+        if (sj < B->s - em->half_window || sj > B->s + em->half_window) continue;
+        const double Ij0 = Ia * cos(kx * (sj - sref) - vdir * d->lsm_load_angle);
+        for (int w = 0; w < 2; w++) {
+          const int side = w ? -1 : 1;
+          const double Ij = Ij0 * (w ? d->sc_lr_polarity : 1);
+          const double ca[3] = {mg_em_row_x(P->len[w], d->lsm_per_panel, d->lsm_pitch, j),
+                                P->ody[w] + side * d->lsm_gap, P->odz[w]};
+          for (int k = 0; k < nsc; k++) {
+            if (d->coupling_range > 0 &&
+                fabs(sj - (B->s + (0.5 * (nsc - 1) - k) * d->sc_pitch)) > d->coupling_range)
+              continue;
+            if (B->nlsm >= em->maxlsm) return bogie_error(em, t, b, "internal: too many LSM pairs");
+            const int q = B->nlsm++;
+            for (int i = 0; i < 3; i++) B->lr[3 * q + i] = P->sc_loc[w][k][i] - ca[i];
+            B->lsm_wk[q] = w * nsc + k;
+            B->lsm_f[q] = B->I[w][k] * Ij;
+            B->lsm_p[q] = P;
+          }
+        }
+      }
+    }
+    mg_em_rect_batch(em->tab[2].v ? &em->tab[2] : NULL, &em->tab[3], d->lsm_length, d->lsm_height,
+                     d->sc_length, d->sc_height, B->nlsm, B->lr, NULL, B->lg, B->work);
+    double FL[3] = {0, 0, 0};
+    for (int q = 0; q < B->nlsm; q++) {
+      const int w = B->lsm_wk[q] / nsc, k = B->lsm_wk[q] % nsc;
+      const em_panel *P = B->lsm_p[q];
+      const double *g = &B->lg[3 * q], f = B->lsm_f[q];
+      double fw[3];
+      for (int i = 0; i < 3; i++)
+        fw[i] = f * (g[0] * P->ax[w][0][i] + g[1] * P->ax[w][1][i] + g[2] * P->ax[w][2][i]);
+      const double *c = B->sc_w[w][k];
+      const double r[3] = {c[0] - B->st.pos[0], c[1] - B->st.pos[1], c[2] - B->st.pos[2]};
+      for (int i = 0; i < 3; i++) FL[i] += fw[i], F[i] += fw[i];
+      T[0] += r[1] * fw[2] - r[2] * fw[1];
+      T[1] += r[2] * fw[0] - r[0] * fw[2];
+      T[2] += r[0] * fw[1] - r[1] * fw[0];
+    }
+    memcpy(B->f_lsm, FL, sizeof FL);
+  }
+  for (int i = 0; i < 3; i++)
+    if (!isfinite(F[i]) || !isfinite(T[i]))
+      return bogie_error(em, t, b, "non-finite EM force (%g, %g, %g) N", F[0], F[1], F[2]);
+  memcpy(B->force, F, sizeof F);
+  memcpy(B->torque, T, sizeof T);
+  B->drag_prev = -dot3(B->f_lev, B->tt) * vdir;
+  /* flux-conserving SC coils: the ground currents' linkage is compensated (used next step) */
+  if (d->sc_flux_conserving)
+    for (int w = 0; w < 2; w++)
+      for (int k = 0; k < nsc; k++) B->I[w][k] = B->I0[w][k] - B->psi[w][k] / d->sc_inductance;
+  return 0;
+}
+
+/* Runs fn over the bogies, on em->threads threads when OpenMP is there (each bogie's work is
+ * independent and writes only its own state, so the results do not depend on the thread count). */
+#define EM_FOR_BOGIES(em, b, body)                                                            \
+  do {                                                                                        \
+    const int nb_ = (em)->nbogie;                                                             \
+    EM_OMP_FOR((em)->threads)                                                                 \
+    for (int b = 0; b < nb_; b++) {                                                           \
+      body;                                                                                   \
+    }                                                                                         \
+  } while (0)
+#ifdef _OPENMP
+#define EM_PRAGMA(x) _Pragma(#x)
+#define EM_OMP_FOR(n) EM_PRAGMA(omp parallel for num_threads(n) schedule(static) if ((n) > 1))
+#else
+#define EM_OMP_FOR(n)
+#endif
+
+int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, mg_em_wrench *out) {
   const int nsc = em->nsc, nb = em->nbogie, nm = em->circ.nmesh;
   em->err[0] = 0;
   em->step_no++;
   double t0 = now_s();
-  /* 1. gather, and mutual inductances + gradients of every SC coil with its window's loops */
+  /* 1. gather (per bogie), ring slots (serial: windows overlap), mutual inductances and
+   * gradients (per bogie), then the flux of each unit's loops (serial, fixed order) */
+  for (int b = 0; b < nb; b++) em->bog[b].st = bogies[b], em->bog[b].rc = 0;
+  EM_FOR_BOGIES(em, b, gather(em, b, t));
+  int rc = flush_errors(em);
+  if (rc) return rc;
   for (int b = 0; b < nb; b++) {
     em_bogie *B = &em->bog[b];
-    B->st = bogies[b];
-    int rc = gather(em, b, t);
-    if (rc) return rc;
     for (int u = 0; u < B->nunit; u++) {
       em_unit *U = &B->unit[u];
       U->slot = unit_slot(em, U->g);
       if (U->slot < 0) return step_error(em, t, b, "internal: ground-unit ring collision");
     }
+  }
+  EM_FOR_BOGIES(em, b, bogie_mutual(em, b, t));
+  rc = flush_errors(em);
+  if (rc) return rc;
+  for (int b = 0; b < nb; b++) {
+    const em_bogie *B = &em->bog[b];
     for (int w = 0; w < 2; w++)
       for (int k = 0; k < nsc; k++) {
         const double Ik = B->I[w][k];
-        const double sk = B->s + (0.5 * (nsc - 1) - k) * d->sc_pitch, rng = d->coupling_range;
         for (int u = 0; u < B->nunit; u++) {
-          const em_unit *U = &B->unit[u];
-          double *mg = &B->mg[(((size_t)w * nsc + k) * em->maxunit + u) * 8];
-          if (rng > 0 && fabs(U->s - sk) > rng) {
-            memset(mg, 0, 8 * sizeof *mg);
-            continue;
-          }
-          const double *c = B->panel[U->pi].sc_loc[w][k];
-          const double gapk = (w ? 1 : -1) * (c[1] - U->y[w]);
-          if (!(gapk > em->touch_gap))
-            return step_error(em, t, b, "SC coil %d (%s) touches the %s wall: gap %.4g m", k,
-                              w ? "right" : "left", w ? "right" : "left", gapk);
-          for (int l = 0; l < 2; l++) {
-            const double ca[3] = {U->x[w], U->y[w], U->z[w] + (l ? -d->lev_offset : d->lev_offset)};
-            mg[4 * l] = em->tab[0].v
-                            ? mg_em_rect_mutual_tab(&em->tab[0], &em->tab[1], ca, d->lev_length,
-                                                    d->lev_height, c, d->sc_length, d->sc_height, &mg[4 * l + 1])
-                            : mg_em_rect_mutual(ca, d->lev_length, d->lev_height, c, d->sc_length,
-                                                d->sc_height, &mg[4 * l + 1]);
-            em->phil[U->slot * 4 + 2 * w + l] += Ik * mg[4 * l];
-          }
+          const double *mg = &B->mg[(((size_t)w * nsc + k) * em->maxunit + u) * 8];
+          double *ph = &em->phil[B->unit[u].slot * 4 + 2 * w];
+          ph[0] += Ik * mg[0];
+          ph[1] += Ik * mg[4];
         }
       }
   }
@@ -606,112 +840,10 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
   }
   double t2 = now_s();
   em->timing.circuit += t2 - t1;
-  /* 3. forces: levitation coils, then LSM coils, then world frame and torques */
-  for (int b = 0; b < nb; b++) {
-    em_bogie *B = &em->bog[b];
-    for (int w = 0; w < 2; w++)
-      for (int k = 0; k < nsc; k++) {
-        const double Ik = B->I[w][k];
-        double psi = 0;
-        for (int u = 0; u < B->nunit; u++) {
-          const em_unit *U = &B->unit[u];
-          const double *mg = &B->mg[(((size_t)w * nsc + k) * em->maxunit + u) * 8];
-          const double iu = em->iloop[U->slot * 4 + 2 * w], il = em->iloop[U->slot * 4 + 2 * w + 1];
-          double *f = B->panel[U->pi].f_loc[w][k];
-          for (int a = 0; a < 3; a++) f[a] += Ik * (iu * mg[1 + a] + il * mg[5 + a]);
-          psi += iu * mg[0] + il * mg[4];
-        }
-        B->psi[w][k] = psi;
-      }
-    double F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
-    for (int pi = 0; pi < B->npanel; pi++) {
-      em_panel *P = &B->panel[pi];
-      for (int w = 0; w < 2; w++)
-        for (int k = 0; k < nsc; k++) {
-          double fw[3];
-          for (int i = 0; i < 3; i++)
-            fw[i] = P->f_loc[w][k][0] * P->ax[w][0][i] + P->f_loc[w][k][1] * P->ax[w][1][i] +
-                    P->f_loc[w][k][2] * P->ax[w][2][i];
-          const double *c = B->sc_w[w][k];
-          const double r[3] = {c[0] - B->st.pos[0], c[1] - B->st.pos[1], c[2] - B->st.pos[2]};
-          for (int i = 0; i < 3; i++) F[i] += fw[i];
-          T[0] += r[1] * fw[2] - r[2] * fw[1];
-          T[1] += r[2] * fw[0] - r[0] * fw[2];
-          T[2] += r[0] * fw[1] - r[1] * fw[0];
-          memset(P->f_loc[w][k], 0, sizeof P->f_loc[w][k]);
-        }
-    }
-    memcpy(B->f_lev, F, sizeof F);
-    /* LSM: ideal three-phase current sources locked to this bogie's front SC coil */
-    memset(B->f_lsm, 0, sizeof B->f_lsm);
-    const double vdir = d->lsm_speed >= 0 ? 1.0 : -1.0;
-    if (d->lsm_on || d->lsm_current > 0) {
-      const double v = dot3(B->st.vel, B->tt) * vdir;
-      double Ia;
-      if (d->lsm_current > 0) {
-        Ia = d->lsm_current;
-      } else {
-        const double e = fabs(d->lsm_speed) - v;
-        if (dt > 0) B->e_int += e * dt;
-        const double fcmd = B->drag_prev + d->lsm_kp * e + d->lsm_ki * B->e_int;
-        Ia = em->lsm_kt != 0 ? fcmd / em->lsm_kt : 0;
-        if (Ia > d->lsm_current_max) Ia = d->lsm_current_max;
-        if (Ia < -d->lsm_current_max) Ia = -d->lsm_current_max;
-      }
-      B->lsm_Ia = Ia;
-      const double sref = B->s + vdir * 0.5 * (nsc - 1) * d->sc_pitch;
-      const double kx = MG_PI / d->sc_pitch, Lp = em->gw.def.panel_length;
-      double FL[3] = {0, 0, 0};
-      for (int pi = 0; pi < B->npanel; pi++) {
-        em_panel *P = &B->panel[pi];
-        const double ps = em->gw.def.panel_offset + P->k * Lp;
-        for (int j = 0; j < d->lsm_per_panel; j++) {
-          const double sj = ps + mg_em_row_x(Lp, d->lsm_per_panel, d->lsm_pitch, j);
-          if (sj < B->s - em->half_window || sj > B->s + em->half_window) continue;
-          const double Ij0 = Ia * cos(kx * (sj - sref) - vdir * d->lsm_load_angle);
-          for (int w = 0; w < 2; w++) {
-            const int side = w ? -1 : 1;
-            const double Ij = Ij0 * (w ? d->sc_lr_polarity : 1);
-            const double ca[3] = {mg_em_row_x(P->len[w], d->lsm_per_panel, d->lsm_pitch, j),
-                                  P->ody[w] + side * d->lsm_gap, P->odz[w]};
-            for (int k = 0; k < nsc; k++) {
-              if (d->coupling_range > 0 &&
-                  fabs(sj - (B->s + (0.5 * (nsc - 1) - k) * d->sc_pitch)) > d->coupling_range)
-                continue;
-              double g[3];
-              if (em->tab[2].v)
-                mg_em_rect_mutual_tab(&em->tab[2], &em->tab[3], ca, d->lsm_length, d->lsm_height,
-                                      P->sc_loc[w][k], d->sc_length, d->sc_height, g);
-              else
-                mg_em_rect_mutual(ca, d->lsm_length, d->lsm_height, P->sc_loc[w][k], d->sc_length,
-                                  d->sc_height, g);
-              const double f = B->I[w][k] * Ij;
-              double fw[3];
-              for (int i = 0; i < 3; i++)
-                fw[i] = f * (g[0] * P->ax[w][0][i] + g[1] * P->ax[w][1][i] + g[2] * P->ax[w][2][i]);
-              const double *c = B->sc_w[w][k];
-              const double r[3] = {c[0] - B->st.pos[0], c[1] - B->st.pos[1], c[2] - B->st.pos[2]};
-              for (int i = 0; i < 3; i++) FL[i] += fw[i], F[i] += fw[i];
-              T[0] += r[1] * fw[2] - r[2] * fw[1];
-              T[1] += r[2] * fw[0] - r[0] * fw[2];
-              T[2] += r[0] * fw[1] - r[1] * fw[0];
-            }
-          }
-        }
-      }
-      memcpy(B->f_lsm, FL, sizeof FL);
-    }
-    for (int i = 0; i < 3; i++)
-      if (!isfinite(F[i]) || !isfinite(T[i]))
-        return step_error(em, t, b, "non-finite EM force (%g, %g, %g) N", F[0], F[1], F[2]);
-    memcpy(B->force, F, sizeof F);
-    memcpy(B->torque, T, sizeof T);
-    B->drag_prev = -dot3(B->f_lev, B->tt) * vdir;
-    /* flux-conserving SC coils: the ground currents' linkage is compensated (used next step) */
-    if (d->sc_flux_conserving)
-      for (int w = 0; w < 2; w++)
-        for (int k = 0; k < nsc; k++) B->I[w][k] = B->I0[w][k] - B->psi[w][k] / d->sc_inductance;
-  }
+  /* 3. forces (per bogie): levitation coils, then LSM coils, then world frame and torques */
+  EM_FOR_BOGIES(em, b, bogie_forces(em, b, t, dt));
+  rc = flush_errors(em);
+  if (rc) return rc;
   for (int b = 0; b < nb; b++) {
     memcpy(out[b].force, em->bog[b].force, sizeof out[b].force);
     memcpy(out[b].torque, em->bog[b].torque, sizeof out[b].torque);

@@ -47,8 +47,9 @@ typedef struct mg_em_gtab {
   double hs, hd, d0;   /* node spacing in s0 and d, first d [m] */
   double ihs, ihd;     /* 1/hs, 1/hd [1/m] */
   double smax, d1;     /* table covers 0 <= |s0| < smax, d0 <= d < d1 [m] */
-  int ns, nd;
-  double *v;           /* nodes (nd x ns x 4: G, dG/ds0, dG/dd, d2G/ds0dd) */
+  int ns, nd;          /* nodes along s0 and d */
+  int cs;              /* cells along s0 (ns - 1) */
+  double *v;           /* cells ((nd-1) x (ns-1) x 16): coefficients c[4 n + m] of u^m v^n */
 } mg_em_gtab;
 int mg_em_gtab_build(mg_em_gtab *t, double la, double lb, double smax, double d0, double d1,
                      double hs, double hd); /* 0 ok, -1 out of memory */
@@ -56,11 +57,42 @@ void mg_em_gtab_free(mg_em_gtab *t);
 /* G(s0, d) (as mg_em_filament_pair with a = [-la/2, la/2], b = s0 + [-lb/2, lb/2]) and its
  * derivatives; returns 0 (nothing written) outside the table. */
 int mg_em_gtab_eval(const mg_em_gtab *t, double s0, double d, double *G, double *Gs, double *Gd);
+/* Four doubles as one value (GCC/Clang vector extension: two SSE2 or one AVX operation). */
+typedef double mg_v4d __attribute__((vector_size(32)));
+
+/* The hot path of mg_em_gtab_eval for sa = |s0| >= 0: G, dG/d|s0| and dG/dd. */
+static inline int mg_em_gtab_eval_abs(const mg_em_gtab *t, double sa, double d, double *G,
+                                      double *Gs, double *Gd) {
+  if (!(sa < t->smax) || !(d >= t->d0) || !(d < t->d1)) return 0;
+  const double x = sa * t->ihs, y = (d - t->d0) * t->ihd;
+  int i = (int)x, j = (int)y;
+  if (i >= t->cs) i = t->cs - 1; /* x rounded up to the last node */
+  if (j >= t->nd - 1) j = t->nd - 2;
+  const double u = x - i, v = y - j;
+  /* the cell's coefficients of u^0 .. u^3, each for v^0 .. v^3 */
+  const mg_v4d *c = (const mg_v4d *)&t->v[16 * ((size_t)j * t->cs + i)];
+  const mg_v4d r = c[0] + u * (c[1] + u * (c[2] + u * c[3]));
+  const mg_v4d q = c[1] + u * (2 * c[2] + (3 * u) * c[3]);
+  *G = r[0] + v * (r[1] + v * (r[2] + v * r[3]));
+  *Gs = (q[0] + v * (q[1] + v * (q[2] + v * q[3]))) * t->ihs;
+  *Gd = (r[1] + v * (2 * r[2] + (3 * v) * r[3])) * t->ihd;
+  return 1;
+}
 /* mg_em_rect_mutual through the tables tx (sides along x: la, lb) and tz (along z: ha, hb),
  * falling back to the closed form for any side pair outside them. */
 double mg_em_rect_mutual_tab(const mg_em_gtab *tx, const mg_em_gtab *tz, const double ca[3],
                              double la, double ha, const double cb[3], double lb, double hb,
                              double grad[3]);
+
+/* ---- batched rectangle pairs (em_batch.c) ---- */
+/* Scratch size [doubles] of mg_em_rect_batch for n pairs. */
+size_t mg_em_rect_batch_work(int n);
+/* mg_em_rect_mutual for n pairs of rectangles a (la x ha) and b (lb x hb), b's centre at r[3i..3i+2]
+ * relative to a's: M[i] (skipped if M is NULL) and grad[3i..3i+2], through the tables tx (sides
+ * along x) and tz (along z) where they reach, else (or if tx is NULL or empty) the closed form.
+ * work: mg_em_rect_batch_work(n) doubles. No allocation. */
+void mg_em_rect_batch(const mg_em_gtab *tx, const mg_em_gtab *tz, double la, double ha, double lb,
+                      double hb, int n, const double *r, double *M, double *grad, double *work);
 
 /* ---- random numbers (em_layout.c) ---- */
 uint64_t mg_em_splitmix64(uint64_t *state);

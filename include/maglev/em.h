@@ -124,6 +124,10 @@ typedef struct mg_em_def {
   double panel_error;        /* bound of each panel's rigid displacement (both coil rows) [m] (0) */
   char offsets_file[512];    /* optional CSV of explicit figure-eight offsets added to the random
                                 ones: wall,panel,coil,dy_m,dz_m (wall "L"/"R" or +1/-1); "" = none */
+  /* execution */
+  int threads;               /* worker threads of mg_em_step (OpenMP over bogies; 1 without OpenMP)
+                                [-] (1). The results do not depend on it (bitwise: each bogie's work is
+                                independent and every sum over bogies runs serially in bogie order). */
 } mg_em_def;
 
 /* Every SPEC §3 reference value. */
