@@ -58,7 +58,7 @@ mg_status mg_em_offsets_load(const char *path, mg_em_offset **out, int *n, mg_di
   *n = 0;
   FILE *f = fopen(path, "r");
   if (!f)
-    return mg_diag_set(diag, MG_ERR_INPUT, path, 0, 0, "em.offsets_file: cannot open: %s",
+    return mg_diag_set(diag, MG_ERR_INPUT, path, 0, 0, "em.offsets_file: cannot open %s: %s", path,
                        strerror(errno));
   int cap = 0, cnt = 0, line = 0;
   mg_em_offset *tab = NULL;

@@ -328,6 +328,40 @@ static mg_status semantic_checks(mg_scene *s, const mg_ynode *root, mg_diag *d) 
   return MG_OK;
 }
 
+/* The EM solver validates its own definition (sizes, currents, resistances, overlapping coils,
+ * the gap, irregularity bounds, the offsets file); its messages name the key as "em.KEY" or
+ * "guideway.KEY", which is mapped back to the line that set it. */
+static mg_status em_checks(const mg_scene *s, const mg_ynode *root, mg_diag *d) {
+  mg_guideway gw;
+  mg_guideway_init(&gw, &s->guideway);
+  mg_diag ed = {0};
+  mg_em *em = mg_em_create(&s->em, &gw, 1, s->seed, &ed);
+  if (em) {
+    mg_em_destroy(em);
+    return MG_OK;
+  }
+  /* Every "em.KEY" / "guideway.KEY" the message names; prefer one set in the scene's own file
+   * (the one being loaded), else one set in a base file, else the section. */
+  const mg_ynode *at = root, *inherited = NULL, *section = NULL;
+  for (const char *p = ed.message; *p && at == root; p++) {
+    const char *sec_name = !strncmp(p, "em.", 3) ? "em" : !strncmp(p, "guideway.", 9) ? "guideway" : NULL;
+    if (!sec_name || (p > ed.message && (p[-1] == '_' || (p[-1] >= 'a' && p[-1] <= 'z')))) continue;
+    const char *k = p + strlen(sec_name) + 1;
+    char key[64];
+    snprintf(key, sizeof key, "%.*s", (int)strspn(k, "abcdefghijklmnopqrstuvwxyz_0123456789"), k);
+    const mg_ynode *sec = mg_ynode_get(root, sec_name);
+    const mg_ynode *kn = sec ? mg_ynode_get(sec, key) : NULL;
+    if (kn && !strcmp(kn->file, s->path))
+      at = kn;
+    else if (kn && !inherited)
+      inherited = kn;
+    else if (sec && !section)
+      section = sec;
+  }
+  if (at == root) at = inherited ? inherited : section ? section : root;
+  return mg_diag_set(d, MG_ERR_INPUT, at->file, at->line, at->col, "%s", ed.message);
+}
+
 static mg_status scene_from_tree(const mg_ytree *t, const char *path, mg_scene *s, mg_diag *d) {
   memset(s, 0, sizeof *s);
   apply_defaults(&mg_scene_schema, (char *)s);
@@ -339,7 +373,9 @@ static mg_status scene_from_tree(const mg_ytree *t, const char *path, mg_scene *
     b = b ? b + 1 : path;
     snprintf(s->name, sizeof s->name, "%.*s", (int)strcspn(b, "."), b);
   }
-  return semantic_checks(s, t->root, d);
+  st = semantic_checks(s, t->root, d);
+  if (st) return st;
+  return em_checks(s, t->root, d);
 }
 
 mg_status mg_scene_load(const char *path, mg_scene *s, mg_diag *d) {

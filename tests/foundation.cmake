@@ -1,7 +1,7 @@
 # Foundation tests: guideway geometry, scene files, the rigid train.
 mg_test(test_guideway SOURCES test_guideway.c LIBS mg_electromag CASES straight_frame curve_frame_orthonormal curve_project_roundtrip panel_sagitta)
 mg_test(test_scene SOURCES test_scene.c CASES valid_minimal unknown_key duplicate_key wrong_type
-        out_of_range missing_required missing_extends yaml_syntax semantic extends_merge
+        out_of_range missing_required missing_extends yaml_syntax semantic em_and_guideway extends_merge
         resolved_roundtrip docs_in_step)
 mg_test(test_train SOURCES test_train.c CASES static_deflection bounce_frequency sway_frequency determinism
         divergence_stops_cleanly)

@@ -104,6 +104,20 @@ static void semantic(void) {
                8, "train.cars.a.beam.nodes must be at least 3");
 }
 
+/* The EM solver's own checks, mapped back to the key's line (issues 4 and 5). */
+static void em_and_guideway(void) {
+  expect_error(BASE "em:\n  sc_length: 0\n", 9, "em.sc_length must be greater than 0");
+  expect_error(BASE "em:\n  sc_mmf: -1\n", 9, "em.sc_mmf must be greater than 0 A, got -1");
+  expect_error(BASE "em:\n  lev_resistance: 0\n", 9, "em.lev_resistance must be greater than 0");
+  expect_error(BASE "em:\n  lev_length: 0.6\n", 9, "the figure-eight coils overlap");
+  expect_error(BASE "em:\n  sc_length: 1.5\n", 9, "the SC coils overlap");
+  expect_error(BASE "guideway:\n  wall_y: 1.3\n", 9, "the gap must be > 0");
+  expect_error(BASE "guideway:\n  radius: -5\n", 9, "guideway.radius must be at least 0 m, got -5");
+  expect_error(BASE "guideway:\n  panel_length: 0.3\n", 9, "do not fit a guideway.panel_length = 0.3 m panel");
+  expect_error(BASE "em:\n  coil_error: 0.1\n  panel_error: 0.06\n", 9, "must be < the gap (0.15 m)");
+  expect_error(BASE "em:\n  offsets_file: no-such-offsets.csv\n", 9, "em.offsets_file: cannot open");
+}
+
 /* extends: the derived file overrides single keys and keeps the rest; errors in the base file
  * name the base file. */
 static void extends_merge(void) {
@@ -170,5 +184,5 @@ static void docs_in_step(void) {
 
 MGT_MAIN(MGT_CASE(valid_minimal), MGT_CASE(unknown_key), MGT_CASE(duplicate_key), MGT_CASE(wrong_type),
          MGT_CASE(out_of_range), MGT_CASE(missing_required), MGT_CASE(missing_extends),
-         MGT_CASE(yaml_syntax), MGT_CASE(semantic), MGT_CASE(extends_merge),
+         MGT_CASE(yaml_syntax), MGT_CASE(semantic), MGT_CASE(em_and_guideway), MGT_CASE(extends_merge),
          MGT_CASE(resolved_roundtrip), MGT_CASE(docs_in_step))
