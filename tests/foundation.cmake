@@ -23,3 +23,10 @@ foreach(h ${MG_PUBLIC_HEADERS})
                    -I${CMAKE_SOURCE_DIR}/include ${src})
   set_tests_properties(header.${h} PROPERTIES LABELS quick)
 endforeach()
+
+# The command line as a user runs it (exit codes, messages, outputs).
+foreach(c help bad_scene run_outputs)
+  add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:maglev_cli> ${c}
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(cli.${c} PROPERTIES LABELS quick)
+endforeach()
