@@ -1,6 +1,7 @@
 /* Mutual inductances and gradients of many rectangle pairs at once through the side-pair tables:
  * distances first, then every table lookup in one loop of independent evaluations, then the sums. */
 #include <math.h>
+#include <string.h>
 
 #include "em_internal.h"
 
@@ -53,58 +54,47 @@ EM_CLONES void mg_em_rect_batch(const mg_em_gtab *tx, const mg_em_gtab *tz, doub
    * (x sides, then reused for the z sides after the x sums) */
   double *sx = work, *sz = sx + n, *dx4 = sz + n, *dz4 = dx4 + 4 * (size_t)n;
   double *G = dz4 + 4 * (size_t)n, *Gs = G + 4 * (size_t)n, *Gd = Gs + 4 * (size_t)n;
+  /* the four side pairs c = (pb, pa) in (-1,-1), (-1,1), (1,-1), (1,1) (mg_em_rect_mutual's order):
+   * sides along x are offset in z by ez[c], sides along z in x by ex[c]; sign pa pb */
+  const mg_v4d ez = {-0.5 * hb + 0.5 * ha, -0.5 * hb - 0.5 * ha, 0.5 * hb + 0.5 * ha, 0.5 * hb - 0.5 * ha};
+  const mg_v4d ex = {-0.5 * lb + 0.5 * la, -0.5 * lb - 0.5 * la, 0.5 * lb + 0.5 * la, 0.5 * lb - 0.5 * la};
+  const mg_v4d sg = {1, -1, -1, 1};
   for (int i = 0; i < n; i++) {
     const double rx = r[3 * i], ry = r[3 * i + 1], rz = r[3 * i + 2];
     sx[i] = fabs(rx);
     sz[i] = fabs(rz);
-    int c = 0;
-    /* sides along x: distance in (y, z); along z: distance in (x, y) (mg_em_rect_mutual's order) */
-    for (int pb = -1; pb <= 1; pb += 2)
-      for (int pa = -1; pa <= 1; pa += 2, c++) {
-        const double dz = rz + 0.5 * pb * hb - 0.5 * pa * ha;
-        const double dx = rx + 0.5 * pb * lb - 0.5 * pa * la;
-        dx4[4 * i + c] = sqrt(ry * ry + dz * dz);
-        dz4[4 * i + c] = sqrt(ry * ry + dx * dx);
-      }
+    const mg_v4d dz = rz + ez, dx = rx + ex;
+    const mg_v4d qx = ry * ry + dz * dz, qz = ry * ry + dx * dx;
+    for (int c = 0; c < 4; c++) dx4[4 * i + c] = sqrt(qx[c]), dz4[4 * i + c] = sqrt(qz[c]);
   }
   lookup(tx, la, lb, 4 * n, sx, dx4, G, Gs, Gd);
   for (int i = 0; i < n; i++) {
     const double rx = r[3 * i], ry = r[3 * i + 1], rz = r[3 * i + 2];
     const double sgx = rx < 0 ? -1.0 : 1.0;
-    double m = 0, gx = 0, gy = 0, gz = 0;
-    int c = 0;
-    for (int pb = -1; pb <= 1; pb += 2)
-      for (int pa = -1; pa <= 1; pa += 2, c++) {
-        const int q = 4 * i + c;
-        const double sg = (double)(pa * pb);
-        const double dz = rz + 0.5 * pb * hb - 0.5 * pa * ha;
-        m += sg * G[q];
-        gx += sg * sgx * Gs[q];
-        const double k = sg * Gd[q] / dx4[q];
-        gy += k * ry;
-        gz += k * dz;
-      }
-    if (M) M[i] = m;
-    grad[3 * i] = gx, grad[3 * i + 1] = gy, grad[3 * i + 2] = gz;
+    mg_v4d g, gs, gd, dd;
+    memcpy(&g, &G[4 * i], sizeof g);
+    memcpy(&gs, &Gs[4 * i], sizeof gs);
+    memcpy(&gd, &Gd[4 * i], sizeof gd);
+    memcpy(&dd, &dx4[4 * i], sizeof dd);
+    const mg_v4d m = sg * g, mx = sg * gs, k = sg * gd / dd, mz = k * (rz + ez);
+    if (M) M[i] = m[0] + m[1] + m[2] + m[3];
+    grad[3 * i] = sgx * (mx[0] + mx[1] + mx[2] + mx[3]);
+    grad[3 * i + 1] = ry * (k[0] + k[1] + k[2] + k[3]);
+    grad[3 * i + 2] = mz[0] + mz[1] + mz[2] + mz[3];
   }
   lookup(tz, ha, hb, 4 * n, sz, dz4, G, Gs, Gd);
   for (int i = 0; i < n; i++) {
     const double rx = r[3 * i], ry = r[3 * i + 1], rz = r[3 * i + 2];
     const double sgz = rz < 0 ? -1.0 : 1.0;
-    double m = M ? M[i] : 0, gx = grad[3 * i], gy = grad[3 * i + 1], gz = grad[3 * i + 2];
-    int c = 0;
-    for (int qb = -1; qb <= 1; qb += 2)
-      for (int qa = -1; qa <= 1; qa += 2, c++) {
-        const int q = 4 * i + c;
-        const double sg = (double)(qa * qb);
-        const double dx = rx + 0.5 * qb * lb - 0.5 * qa * la;
-        m += sg * G[q];
-        gz += sg * sgz * Gs[q];
-        const double k = sg * Gd[q] / dz4[q];
-        gx += k * dx;
-        gy += k * ry;
-      }
-    if (M) M[i] = MG_MU0_4PI * m;
-    grad[3 * i] = MG_MU0_4PI * gx, grad[3 * i + 1] = MG_MU0_4PI * gy, grad[3 * i + 2] = MG_MU0_4PI * gz;
+    mg_v4d g, gs, gd, dd;
+    memcpy(&g, &G[4 * i], sizeof g);
+    memcpy(&gs, &Gs[4 * i], sizeof gs);
+    memcpy(&gd, &Gd[4 * i], sizeof gd);
+    memcpy(&dd, &dz4[4 * i], sizeof dd);
+    const mg_v4d m = sg * g, mz = sg * gs, k = sg * gd / dd, mx = k * (rx + ex);
+    if (M) M[i] = MG_MU0_4PI * (M[i] + (m[0] + m[1] + m[2] + m[3]));
+    grad[3 * i] = MG_MU0_4PI * (grad[3 * i] + (mx[0] + mx[1] + mx[2] + mx[3]));
+    grad[3 * i + 1] = MG_MU0_4PI * (grad[3 * i + 1] + ry * (k[0] + k[1] + k[2] + k[3]));
+    grad[3 * i + 2] = MG_MU0_4PI * (grad[3 * i + 2] + sgz * (mz[0] + mz[1] + mz[2] + mz[3]));
   }
 }

@@ -95,6 +95,7 @@ mg_world *mg_world_create(const mg_model *m, const mg_world_opts *opts, mg_diag 
   if (sc->levitation == MG_LEV_CIRCUITS) {
     mg_em_def ed = sc->em;
     ed.lsm_speed = sc->speed; /* the speed controller holds the train's set speed */
+    ed.threads = sc->threads; /* simulation.threads: the EM step's per-bogie phases */
     w->em = mg_em_create(&ed, &w->gw, m->nbogie, sc->seed, diag);
     if (!w->em) {
       if (diag && !diag->file[0]) snprintf(diag->file, sizeof diag->file, "%s", sc->path);
