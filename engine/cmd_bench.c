@@ -116,10 +116,11 @@ static const char *bench_help =
     "Runs fixed reference workloads and prints, for each, microseconds per step split by phase\n"
     "(ODE step; EM mutual inductances, circuits, forces and the rest of the EM step; suspension\n"
     "and levitation forces; checks and outputs), steps per second and the real-time factor\n"
-    "(simulated seconds per wall-clock second, one core). Workloads: the elastic chain alone;\n"
-    "the rigid train with levitation: linear; the rigid train with circuits (3 and 6 cars); the\n"
-    "full study case (3 cars, 4 bogies, 32 SC coils, elastic middle car, curve; the study's dt).\n"
-    "The last line reads `real-time factor: X.XX (full study case)`.\n"
+    "(simulated seconds per wall-clock second). Workloads: the elastic chain alone; the rigid\n"
+    "train with levitation: linear; the rigid train with circuits (3 and 6 cars); the full study\n"
+    "case (3 cars, 4 bogies, 32 SC coils, elastic middle car, curve; the study's dt). One thread\n"
+    "unless the name says 2 threads (simulation.threads: the EM solver's per-bogie phases).\n"
+    "The last line reads `real-time factor: X.XX (full study case)` (one thread).\n"
     "\n"
     "  --quick        fewer steps (about 5 s in all)\n"
     "  --scenes DIR   the scenes folder (default: scenes, else the source tree's)\n";
@@ -152,10 +153,14 @@ int mg_cmd_bench(int argc, char **argv) {
   char six[2048];
   snprintf(six, sizeof six,
            "extends: %s\ntrain:\n  levitation: circuits\n  cars:\n"
-           "    car3: {length: 24.3, mass_from_beam: true, front_support: 0, rear_support: 24.3}\n"
-           "    car4: {length: 24.3, mass_from_beam: true, front_support: 0, rear_support: 24.3}\n"
-           "    car5: {length: 24.3, mass_from_beam: true, front_support: 0, rear_support: 24.3}\n"
-           "    car6: {length: 28.0, mass: 20000, box: [28.0, 2.9, 3.1], front_support: 0, rear_support: 21.0}\n",
+           "    car3: {length: 24.3, mass_from_beam: true, front_support: 0, rear_support: 24.3,"
+           " suspension: {roll_stiffness: 2.8e6}}\n"
+           "    car4: {length: 24.3, mass_from_beam: true, front_support: 0, rear_support: 24.3,"
+           " suspension: {roll_stiffness: 2.8e6}}\n"
+           "    car5: {length: 24.3, mass_from_beam: true, front_support: 0, rear_support: 24.3,"
+           " suspension: {roll_stiffness: 2.8e6}}\n"
+           "    car6: {length: 28.0, mass: 20000, box: [28.0, 2.9, 3.1], front_support: 0, rear_support: 21.0,"
+           " suspension: {roll_stiffness: 3.5e6}}\n",
            ref);
   char lin[1100], circ[1100], fullt[1100];
   snprintf(lin, sizeof lin, "extends: %s\n", ref);
@@ -163,13 +168,15 @@ int mg_cmd_bench(int argc, char **argv) {
   snprintf(fullt, sizeof fullt, "extends: %s\n", full);
   struct {
     const char *name, *text;
-    int chain;
+    int chain, threads; /* threads: simulation.threads for the run (0: the scene's) */
   } work[] = {
-      {"elastic chain alone (37 nodes)", fullt, 1},
-      {"rigid train, linear (3 cars)", lin, 0},
-      {"rigid train, circuits (3 cars)", circ, 0},
-      {"rigid train, circuits (6 cars)", six, 0},
-      {"full study case (elastic, curve)", fullt, 0},
+      {"elastic chain alone (37 nodes)", fullt, 1, 0},
+      {"rigid train, linear (3 cars)", lin, 0, 0},
+      {"rigid train, circuits (3 cars)", circ, 0, 1},
+      {"rigid train, circuits (6 cars)", six, 0, 1},
+      {"rigid train, circuits, 2 threads", circ, 0, 2},
+      {"full study case, 2 threads", fullt, 0, 2},
+      {"full study case (elastic, curve)", fullt, 0, 1},
   };
   machine();
   printf("%ld timed steps per workload after 200 warm-up steps; times in microseconds per step\n\n", n);
@@ -184,6 +191,7 @@ int mg_cmd_bench(int argc, char **argv) {
       fprintf(stderr, "maglev bench: %s\n", mg_diag_format(&d, buf, sizeof buf));
       return 2;
     }
+    if (work[k].threads > 0) sc.threads = work[k].threads;
     result r;
     int rc = work[k].chain ? bench_chain(&sc, n, &r) : bench_world(&sc, n, &r);
     if (rc) return 1;

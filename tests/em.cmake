@@ -9,3 +9,6 @@ mg_test(test_em_circuit SOURCES test_em_circuit.c LIBS mg_electromag
         CASES meshes_from_incidence exponential_step_vs_phasor single_loop_limits table_vs_closed_form)
 # the circuit test reaches the solver's private circuit header
 target_include_directories(test_em_circuit PRIVATE ${CMAKE_SOURCE_DIR}/electromag)
+# the fast path against the exact closed form (forces, torques) and thread-count independence
+mg_test(test_em_fast SOURCES test_em_fast.c
+        CASES fast_vs_exact_straight fast_vs_exact_curve threads_agree)
