@@ -231,6 +231,13 @@ int main(int argc, char **argv) {
   fprintf(out, "- Coil- vs panel-arrangement errors (elastic car, vertical, 5–100 Hz band r.m.s.): %.3g vs %.3g m/s² "
                "(ratio %.2f).\n",
           coil_hf, panel_hf, coil_hf / panel_hf);
+  for (int a = 0; a < 2; a++)
+    fprintf(out, "- Elastic amplification of the %s 5–100 Hz band r.m.s. (elastic / rigid): coil errors ×%.2f, "
+                 "panel errors ×%.2f, curve 500 km/h ×%.2f, curve 400 km/h ×%.2f.\n",
+            a ? "lateral" : "vertical", band_rms(&runs[0][1], a, 5, 100) / band_rms(&runs[0][0], a, 5, 100),
+            band_rms(&runs[1][1], a, 5, 100) / band_rms(&runs[1][0], a, 5, 100),
+            band_rms(&runs[2][1], a, 5, 100) / band_rms(&runs[2][0], a, 5, 100),
+            band_rms(&runs[3][1], a, 5, 100) / band_rms(&runs[3][0], a, 5, 100));
   const double fp5 = runs[2][0].scene.speed / runs[2][0].scene.guideway.panel_length;
   const double fp4 = runs[3][0].scene.speed / runs[3][0].scene.guideway.panel_length;
   fprintf(out, "- On the curve the panel-passing frequency is %.2f Hz at 500 km/h and %.2f Hz at 400 km/h; the "
