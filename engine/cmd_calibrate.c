@@ -107,16 +107,10 @@ int mg_cmd_calibrate(int argc, char **argv) {
   mg_scene *sc = calloc(1, sizeof *sc);
   if (!sc) return 1;
   mg_diag d = {0};
-  char buf[2048];
-  if (mg_scene_load(scene_path, sc, &d) != MG_OK) {
-    fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
-    free(sc);
-    return 2;
-  }
   int ic, rc;
   mg_beam_def def;
   mg_point_spring sp[4];
-  if ((rc = mg_cli_beam_car("calibrate", sc, car, &ic, &def, sp)) != 0) {
+  if ((rc = mg_cli_beam_car("calibrate", scene_path, sc, car, &ic, &def, sp)) != 0) {
     free(sc);
     return rc;
   }

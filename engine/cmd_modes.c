@@ -39,10 +39,14 @@ int mg_cli_beam_support(const char *s) {
   return -1;
 }
 
-/* The car's beam definition and air springs (two per end at +-spring_y, half the end's
- * stiffness and damping each, on the end nodes). Returns 0, or 2 after printing an error. */
-int mg_cli_beam_car(const char *cmd, const mg_scene *sc, const char *car, int *icar,
+int mg_cli_beam_car(const char *cmd, const char *scene_path, mg_scene *sc, const char *car, int *icar,
                     mg_beam_def *def, mg_point_spring sp[4]) {
+  mg_diag ld = {0};
+  if (mg_scene_load(scene_path, sc, &ld) != MG_OK) {
+    char buf[2048];
+    fprintf(stderr, "%s\n", mg_diag_format(&ld, buf, sizeof buf));
+    return 2;
+  }
   int ic = sc->ncar / 2;
   if (car) {
     ic = -1;
@@ -121,15 +125,10 @@ int mg_cmd_modes(int argc, char **argv) {
   if (!sc) return 1;
   mg_diag d = {0};
   char buf[2048];
-  if (mg_scene_load(scene_path, sc, &d) != MG_OK) {
-    fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
-    free(sc);
-    return 2;
-  }
   int ic, rc;
   mg_beam_def def;
   mg_point_spring sp[4];
-  if ((rc = mg_cli_beam_car("modes", sc, car, &ic, &def, sp)) != 0) {
+  if ((rc = mg_cli_beam_car("modes", scene_path, sc, car, &ic, &def, sp)) != 0) {
     free(sc);
     return rc;
   }

@@ -334,12 +334,7 @@ int mg_cmd_render_modes(int argc, char **argv) {
   mg_modes m = {0};
   mg_draw_mode_state *ds = NULL;
   mg_renderer *r = NULL;
-  if (mg_scene_load(scene_path, sc, &d) != MG_OK) {
-    fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
-    free(sc);
-    return 2;
-  }
-  if ((rc = mg_cli_beam_car("render-modes", sc, car, &ic, &def, sp)) != 0) goto done;
+  if ((rc = mg_cli_beam_car("render-modes", scene_path, sc, car, &ic, &def, sp)) != 0) goto done;
   mg_status st = mg_beam_modes(&def, (mg_beam_support)support, sp, 4, sc->dt, &m, &d);
   if (st != MG_OK) {
     fprintf(stderr, "maglev render-modes: %s\n", mg_diag_format(&d, buf, sizeof buf));
