@@ -24,19 +24,6 @@ static double gpair_exact(double la, double lb, double s0, double d, double *gs,
   return G;
 }
 
-/* Looks up q queries (|s0| per group of 4 in sa[q/4], distance d[q]) in t, the closed form for
- * any query outside it (or for all if t has no values): G, dG/d|s0|, dG/dd. */
-static inline __attribute__((always_inline)) void lookup(const mg_em_gtab *t, double la, double lb, int q, const double *sa,
-                   const double *d, double *G, double *Gs, double *Gd) {
-  if (t && t->v) {
-    for (int i = 0; i < q; i++)
-      if (!mg_em_gtab_eval_abs(t, sa[i >> 2], d[i], &G[i], &Gs[i], &Gd[i]))
-        G[i] = gpair_exact(la, lb, sa[i >> 2], d[i], &Gs[i], &Gd[i]);
-  } else {
-    for (int i = 0; i < q; i++) G[i] = gpair_exact(la, lb, sa[i >> 2], d[i], &Gs[i], &Gd[i]);
-  }
-}
-
 /* On x86-64 with GCC, the batch is compiled twice, for the baseline and for x86-64-v3 (AVX2),
  * chosen once at load time by the CPU. Both clones round identically: ISO C mode keeps
  * floating-point contraction off (no FMA), and the vector lanes do the same operations. */
@@ -48,12 +35,53 @@ static inline __attribute__((always_inline)) void lookup(const mg_em_gtab *t, do
 
 size_t mg_em_rect_batch_work(int n) { return (size_t)22 * (size_t)n; }
 
+/* The four side pairs of one direction of one rectangle pair: G, dG/d|s0|, dG/dd at |s0| = sa
+ * (one cell column and one u for all four) and the distances d; the four polynomials are
+ * evaluated side by side (lane c = pair c), the closed form for all four if any of them lies
+ * outside the table. */
+static inline __attribute__((always_inline)) void side4(const mg_em_gtab *t, double la, double lb,
+                                                        double sa, mg_v4d d, mg_v4d *G, mg_v4d *Gs,
+                                                        mg_v4d *Gd) {
+  int in = t && t->v && sa < t->smax;
+  if (in)
+    for (int c = 0; c < 4; c++) in &= d[c] >= t->d0 && d[c] < t->d1;
+  if (!in) {
+    for (int c = 0; c < 4; c++) {
+      double gs, gd;
+      (*G)[c] = gpair_exact(la, lb, sa, d[c], &gs, &gd);
+      (*Gs)[c] = gs, (*Gd)[c] = gd;
+    }
+    return;
+  }
+  const double x = sa * t->ihs;
+  int col = (int)x;
+  if (col >= t->cs) col = t->cs - 1; /* x rounded up to the last node */
+  const double u = x - col;
+  const mg_v4d y = (d - t->d0) * t->ihd;
+  mg_v4d v, r[4], q[4];
+  for (int c = 0; c < 4; c++) {
+    int j = (int)y[c];
+    if (j >= t->nd - 1) j = t->nd - 2;
+    v[c] = y[c] - j;
+    /* the cell's coefficients of u^0 .. u^3, each for v^0 .. v^3 */
+    const mg_v4d *k = (const mg_v4d *)&t->v[16 * ((size_t)j * t->cs + col)];
+    r[c] = k[0] + u * (k[1] + u * (k[2] + u * k[3]));
+    q[c] = k[1] + u * (2 * k[2] + (3 * u) * k[3]);
+  }
+  /* transpose: R[n] lane c = coefficient of v^n of pair c */
+  mg_v4d R[4], Q[4];
+  for (int n = 0; n < 4; n++) {
+    R[n] = (mg_v4d){r[0][n], r[1][n], r[2][n], r[3][n]};
+    Q[n] = (mg_v4d){q[0][n], q[1][n], q[2][n], q[3][n]};
+  }
+  *G = R[0] + v * (R[1] + v * (R[2] + v * R[3]));
+  *Gs = (Q[0] + v * (Q[1] + v * (Q[2] + v * Q[3]))) * t->ihs;
+  *Gd = (R[1] + v * (2 * R[2] + (3 * v) * R[3])) * t->ihd;
+}
+
 EM_CLONES void mg_em_rect_batch(const mg_em_gtab *tx, const mg_em_gtab *tz, double la, double ha, double lb,
                       double hb, int n, const double *r, double *M, double *grad, double *work) {
-  /* work: |rx| [n], |rz| [n], x-side distances [4n], z-side distances [4n], G, Gs, Gd [4n] each
-   * (x sides, then reused for the z sides after the x sums) */
-  double *sx = work, *sz = sx + n, *dx4 = sz + n, *dz4 = dx4 + 4 * (size_t)n;
-  double *G = dz4 + 4 * (size_t)n, *Gs = G + 4 * (size_t)n, *Gd = Gs + 4 * (size_t)n;
+  (void)work;
   /* the four side pairs c = (pb, pa) in (-1,-1), (-1,1), (1,-1), (1,1) (mg_em_rect_mutual's order):
    * sides along x are offset in z by ez[c], sides along z in x by ex[c]; sign pa pb */
   const mg_v4d ez = {-0.5 * hb + 0.5 * ha, -0.5 * hb - 0.5 * ha, 0.5 * hb + 0.5 * ha, 0.5 * hb - 0.5 * ha};
@@ -61,40 +89,20 @@ EM_CLONES void mg_em_rect_batch(const mg_em_gtab *tx, const mg_em_gtab *tz, doub
   const mg_v4d sg = {1, -1, -1, 1};
   for (int i = 0; i < n; i++) {
     const double rx = r[3 * i], ry = r[3 * i + 1], rz = r[3 * i + 2];
-    sx[i] = fabs(rx);
-    sz[i] = fabs(rz);
     const mg_v4d dz = rz + ez, dx = rx + ex;
     const mg_v4d qx = ry * ry + dz * dz, qz = ry * ry + dx * dx;
-    for (int c = 0; c < 4; c++) dx4[4 * i + c] = sqrt(qx[c]), dz4[4 * i + c] = sqrt(qz[c]);
-  }
-  lookup(tx, la, lb, 4 * n, sx, dx4, G, Gs, Gd);
-  for (int i = 0; i < n; i++) {
-    const double rx = r[3 * i], ry = r[3 * i + 1], rz = r[3 * i + 2];
-    const double sgx = rx < 0 ? -1.0 : 1.0;
-    mg_v4d g, gs, gd, dd;
-    memcpy(&g, &G[4 * i], sizeof g);
-    memcpy(&gs, &Gs[4 * i], sizeof gs);
-    memcpy(&gd, &Gd[4 * i], sizeof gd);
-    memcpy(&dd, &dx4[4 * i], sizeof dd);
-    const mg_v4d m = sg * g, mx = sg * gs, k = sg * gd / dd, mz = k * (rz + ez);
-    if (M) M[i] = m[0] + m[1] + m[2] + m[3];
-    grad[3 * i] = sgx * (mx[0] + mx[1] + mx[2] + mx[3]);
-    grad[3 * i + 1] = ry * (k[0] + k[1] + k[2] + k[3]);
-    grad[3 * i + 2] = mz[0] + mz[1] + mz[2] + mz[3];
-  }
-  lookup(tz, ha, hb, 4 * n, sz, dz4, G, Gs, Gd);
-  for (int i = 0; i < n; i++) {
-    const double rx = r[3 * i], ry = r[3 * i + 1], rz = r[3 * i + 2];
-    const double sgz = rz < 0 ? -1.0 : 1.0;
-    mg_v4d g, gs, gd, dd;
-    memcpy(&g, &G[4 * i], sizeof g);
-    memcpy(&gs, &Gs[4 * i], sizeof gs);
-    memcpy(&gd, &Gd[4 * i], sizeof gd);
-    memcpy(&dd, &dz4[4 * i], sizeof dd);
-    const mg_v4d m = sg * g, mz = sg * gs, k = sg * gd / dd, mx = k * (rx + ex);
-    if (M) M[i] = MG_MU0_4PI * (M[i] + (m[0] + m[1] + m[2] + m[3]));
-    grad[3 * i] = MG_MU0_4PI * (grad[3 * i] + (mx[0] + mx[1] + mx[2] + mx[3]));
-    grad[3 * i + 1] = MG_MU0_4PI * (grad[3 * i + 1] + ry * (k[0] + k[1] + k[2] + k[3]));
-    grad[3 * i + 2] = MG_MU0_4PI * (grad[3 * i + 2] + sgz * (mz[0] + mz[1] + mz[2] + mz[3]));
+    mg_v4d d1, d2, g, gs, gd;
+    for (int c = 0; c < 4; c++) d1[c] = sqrt(qx[c]), d2[c] = sqrt(qz[c]);
+    /* sides along x: distance in (y, z) */
+    side4(tx, la, lb, fabs(rx), d1, &g, &gs, &gd);
+    const mg_v4d m1 = sg * g, x1 = sg * gs, k1 = sg * gd / d1, z1 = k1 * dz;
+    /* sides along z: distance in (x, y) */
+    side4(tz, ha, hb, fabs(rz), d2, &g, &gs, &gd);
+    const mg_v4d m2 = sg * g, z2 = sg * gs, k2 = sg * gd / d2, x2 = k2 * dx;
+    const double sgx = rx < 0 ? -1.0 : 1.0, sgz = rz < 0 ? -1.0 : 1.0;
+    if (M) M[i] = MG_MU0_4PI * ((m1[0] + m1[1] + m1[2] + m1[3]) + (m2[0] + m2[1] + m2[2] + m2[3]));
+    grad[3 * i] = MG_MU0_4PI * (sgx * (x1[0] + x1[1] + x1[2] + x1[3]) + (x2[0] + x2[1] + x2[2] + x2[3]));
+    grad[3 * i + 1] = MG_MU0_4PI * (ry * (k1[0] + k1[1] + k1[2] + k1[3]) + ry * (k2[0] + k2[1] + k2[2] + k2[3]));
+    grad[3 * i + 2] = MG_MU0_4PI * ((z1[0] + z1[1] + z1[2] + z1[3]) + sgz * (z2[0] + z2[1] + z2[2] + z2[3]));
   }
 }
