@@ -5,6 +5,8 @@
 
 #include "em_internal.h"
 
+typedef long long mg_v4l __attribute__((vector_size(32)));
+
 /* Closed-form side pair (as mg_em_rect_mutual's): G for a = [-la/2, la/2], b = s0 + [-lb/2, lb/2]
  * at distance d, with dG/ds0 and dG/dd. */
 static double gpair_exact(double la, double lb, double s0, double d, double *gs, double *gd) {
@@ -40,11 +42,14 @@ size_t mg_em_rect_batch_work(int n) { return (size_t)22 * (size_t)n; }
  * evaluated side by side (lane c = pair c), the closed form for all four if any of them lies
  * outside the table. */
 static inline __attribute__((always_inline)) void side4(const mg_em_gtab *t, double la, double lb,
-                                                        double sa, mg_v4d d, mg_v4d *G, mg_v4d *Gs,
-                                                        mg_v4d *Gd) {
+                                                        double sa, const mg_v4d *dp, mg_v4d *G,
+                                                        mg_v4d *Gs, mg_v4d *Gd) {
+  const mg_v4d d = *dp;
   int in = t && t->v && sa < t->smax;
-  if (in)
-    for (int c = 0; c < 4; c++) in &= d[c] >= t->d0 && d[c] < t->d1;
+  if (in) {
+    const mg_v4l ok = (d >= t->d0) & (d < t->d1); /* lanes: -1 inside, 0 outside (or NaN) */
+    in = (ok[0] & ok[1] & ok[2] & ok[3]) != 0;
+  }
   if (!in) {
     for (int c = 0; c < 4; c++) {
       double gs, gd;
@@ -58,11 +63,14 @@ static inline __attribute__((always_inline)) void side4(const mg_em_gtab *t, dou
   if (col >= t->cs) col = t->cs - 1; /* x rounded up to the last node */
   const double u = x - col;
   const mg_v4d y = (d - t->d0) * t->ihd;
-  mg_v4d v, r[4], q[4];
+  mg_v4l jj = __builtin_convertvector(y, mg_v4l);
+  const long long jmax = t->nd - 2;
+  const mg_v4l up = jj > jmax; /* y rounded up to the last node */
+  jj = (jj & ~up) | (jmax & up);
+  const mg_v4d v = y - __builtin_convertvector(jj, mg_v4d);
+  mg_v4d r[4], q[4];
   for (int c = 0; c < 4; c++) {
-    int j = (int)y[c];
-    if (j >= t->nd - 1) j = t->nd - 2;
-    v[c] = y[c] - j;
+    const long long j = jj[c];
     /* the cell's coefficients of u^0 .. u^3, each for v^0 .. v^3 */
     const mg_v4d *k = (const mg_v4d *)&t->v[16 * ((size_t)j * t->cs + col)];
     r[c] = k[0] + u * (k[1] + u * (k[2] + u * k[3]));
@@ -94,10 +102,10 @@ EM_CLONES void mg_em_rect_batch(const mg_em_gtab *tx, const mg_em_gtab *tz, doub
     mg_v4d d1, d2, g, gs, gd;
     for (int c = 0; c < 4; c++) d1[c] = sqrt(qx[c]), d2[c] = sqrt(qz[c]);
     /* sides along x: distance in (y, z) */
-    side4(tx, la, lb, fabs(rx), d1, &g, &gs, &gd);
+    side4(tx, la, lb, fabs(rx), &d1, &g, &gs, &gd);
     const mg_v4d m1 = sg * g, x1 = sg * gs, k1 = sg * gd / d1, z1 = k1 * dz;
     /* sides along z: distance in (x, y) */
-    side4(tz, ha, hb, fabs(rz), d2, &g, &gs, &gd);
+    side4(tz, ha, hb, fabs(rz), &d2, &g, &gs, &gd);
     const mg_v4d m2 = sg * g, z2 = sg * gs, k2 = sg * gd / d2, x2 = k2 * dx;
     const double sgx = rx < 0 ? -1.0 : 1.0, sgz = rz < 0 ? -1.0 : 1.0;
     if (M) M[i] = MG_MU0_4PI * ((m1[0] + m1[1] + m1[2] + m1[3]) + (m2[0] + m2[1] + m2[2] + m2[3]));
