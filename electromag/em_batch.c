@@ -37,6 +37,22 @@ static double gpair_exact(double la, double lb, double s0, double d, double *gs,
 
 size_t mg_em_rect_batch_work(int n) { return (size_t)22 * (size_t)n; }
 
+/* o[n][c] = a[c][n] for 4 x 4. */
+static inline __attribute__((always_inline)) void transpose4(const mg_v4d a[4], mg_v4d o[4]) {
+#if defined(__clang__) || (defined(__GNUC__) && __GNUC__ >= 12)
+  const mg_v4d t0 = __builtin_shufflevector(a[0], a[1], 0, 4, 2, 6);
+  const mg_v4d t1 = __builtin_shufflevector(a[0], a[1], 1, 5, 3, 7);
+  const mg_v4d t2 = __builtin_shufflevector(a[2], a[3], 0, 4, 2, 6);
+  const mg_v4d t3 = __builtin_shufflevector(a[2], a[3], 1, 5, 3, 7);
+  o[0] = __builtin_shufflevector(t0, t2, 0, 1, 4, 5);
+  o[1] = __builtin_shufflevector(t1, t3, 0, 1, 4, 5);
+  o[2] = __builtin_shufflevector(t0, t2, 2, 3, 6, 7);
+  o[3] = __builtin_shufflevector(t1, t3, 2, 3, 6, 7);
+#else
+  for (int n = 0; n < 4; n++) o[n] = (mg_v4d){a[0][n], a[1][n], a[2][n], a[3][n]};
+#endif
+}
+
 /* The four side pairs of one direction of one rectangle pair: G, dG/d|s0|, dG/dd at |s0| = sa
  * (one cell column and one u for all four) and the distances d; the four polynomials are
  * evaluated side by side (lane c = pair c), the closed form for all four if any of them lies
@@ -78,10 +94,8 @@ static inline __attribute__((always_inline)) void side4(const mg_em_gtab *t, dou
   }
   /* transpose: R[n] lane c = coefficient of v^n of pair c */
   mg_v4d R[4], Q[4];
-  for (int n = 0; n < 4; n++) {
-    R[n] = (mg_v4d){r[0][n], r[1][n], r[2][n], r[3][n]};
-    Q[n] = (mg_v4d){q[0][n], q[1][n], q[2][n], q[3][n]};
-  }
+  transpose4(r, R);
+  transpose4(q, Q);
   *G = R[0] + v * (R[1] + v * (R[2] + v * R[3]));
   *Gs = (Q[0] + v * (Q[1] + v * (Q[2] + v * Q[3]))) * t->ihs;
   *Gd = (R[1] + v * (2 * R[2] + (3 * v) * R[3])) * t->ihd;
