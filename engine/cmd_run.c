@@ -1,6 +1,8 @@
 /* `maglev run`, `maglev check`, `maglev show` and `maglev scene-doc`: scenes in, run directories out. */
 #define _POSIX_C_SOURCE 200809L
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -36,12 +38,14 @@ static void progress(double t, double t_end, double wall, long steps, void *user
 }
 
 static const char *run_help =
-    "usage: maglev run SCENE [-o DIR] [--quiet] [--no-analysis] [--record FILE.h5 [--record-every N]]\n"
+    "usage: maglev run SCENE [-o DIR] [--seed N] [--quiet] [--no-analysis] [--record FILE.h5 [--record-every N]]\n"
     "\n"
     "Runs SCENE: settles the train to static equilibrium (simulation.settle), then steps the\n"
     "recorded window (simulation.duration) with the fixed time step simulation.dt.\n"
     "\n"
     "  -o DIR          output directory (default: out/<scene name>)\n"
+    "  --seed N        override the scene's seed (irregularities, solver ordering); the resolved\n"
+    "                  DIR/scene.yaml records it, so the run can be repeated exactly\n"
     "  --quiet         no progress bar (it is shown only on a terminal anyway)\n"
     "  --no-analysis   skip spectra, comfort figures and the plot at the end\n"
     "  --record FILE.h5  record frames (body states, outputs, forces, coil currents) to HDF5 for\n"
@@ -55,7 +59,8 @@ static const char *run_help =
 
 int mg_cmd_run(int argc, char **argv) {
   const char *scene_path = NULL, *out = NULL;
-  int quiet = 0, analyze = 1, bad = 0, record_every = 1;
+  int quiet = 0, analyze = 1, bad = 0, record_every = 1, have_seed = 0;
+  unsigned long long seed = 0;
   const char *record = NULL;
   for (int i = 1; i < argc; i++) {
     const char *v;
@@ -64,6 +69,14 @@ int mg_cmd_run(int argc, char **argv) {
       return 0;
     } else if (mg_cli_opt(argc, argv, &i, "-o", &v, &bad)) {
       out = v;
+    } else if (mg_cli_opt(argc, argv, &i, "--seed", &v, &bad)) {
+      char *end;
+      seed = strtoull(v, &end, 10);
+      if (end == v || *end) {
+        fprintf(stderr, "maglev run: --seed: '%s' is not a whole number >= 0\n", v);
+        return 2;
+      }
+      have_seed = 1;
     } else if (mg_cli_opt(argc, argv, &i, "--record", &v, &bad)) {
       record = v;
     } else if (mg_cli_opt(argc, argv, &i, "--record-every", &v, &bad)) {
@@ -96,6 +109,7 @@ int mg_cmd_run(int argc, char **argv) {
   static mg_scene scene;
   int rc = load_scene("run", scene_path, &scene);
   if (rc) return rc;
+  if (have_seed) scene.seed = seed;
   char outbuf[600];
   if (!out) {
     snprintf(outbuf, sizeof outbuf, "out/%s", scene.name);
@@ -180,5 +194,68 @@ int mg_cmd_scene_doc(int argc, char **argv) {
     return strcmp(argv[1], "--help") ? 2 : 0;
   }
   mg_scene_write_doc(stdout);
+  return 0;
+}
+
+static const char *coils_help =
+    "usage: maglev coils SCENE -o FILE.csv [--from S] [--to S]\n"
+    "\n"
+    "Writes the figure-eight coil positions the scene's runs use (panel chords on a curve, coil- and\n"
+    "panel-arrangement errors from the seed, offsets_file) for the panels covering arc lengths\n"
+    "[S_from, S_to] on both walls: columns wall,panel,coil,s_m,x_m,y_m,z_m,dy_m,dz_m (world\n"
+    "position of each coil centre on the null line; dy, dz its offset from nominal in the panel\n"
+    "frame). Default range: what the train passes over in the run (settling included).\n";
+
+int mg_cmd_coils(int argc, char **argv) {
+  const char *scene_path = NULL, *out = NULL;
+  double from = NAN, to = NAN;
+  int bad = 0;
+  for (int i = 1; i < argc; i++) {
+    const char *v;
+    if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+      fputs(coils_help, stdout);
+      return 0;
+    } else if (mg_cli_opt(argc, argv, &i, "-o", &v, &bad)) {
+      out = v;
+    } else if (mg_cli_opt(argc, argv, &i, "--from", &v, &bad)) {
+      if (!mg_cli_double("coils", "--from", v, &from)) return 2;
+    } else if (mg_cli_opt(argc, argv, &i, "--to", &v, &bad)) {
+      if (!mg_cli_double("coils", "--to", v, &to)) return 2;
+    } else if (argv[i][0] == '-' || scene_path) {
+      fprintf(stderr, "maglev coils: unexpected argument '%s'\n%s", argv[i], coils_help);
+      return 2;
+    } else {
+      scene_path = argv[i];
+    }
+    if (bad) return 2;
+  }
+  if (!scene_path || !out) {
+    fputs(coils_help, stderr);
+    return 2;
+  }
+  static mg_scene scene;
+  int rc = load_scene("coils", scene_path, &scene);
+  if (rc) return rc;
+  double length = 0;
+  for (int i = 0; i < scene.ncar; i++) length += scene.car[i].length;
+  if (isnan(from)) from = scene.start_s - length - 10.0;
+  if (isnan(to)) to = scene.start_s + scene.speed * (scene.settle + scene.duration) + 10.0;
+  mg_guideway gw;
+  mg_guideway_init(&gw, &scene.guideway);
+  mg_diag d = {0};
+  mg_em *em = mg_em_create(&scene.em, &gw, 1, scene.seed, &d);
+  if (!em) {
+    char buf[2048];
+    fprintf(stderr, "%s\n", mg_diag_format(&d, buf, sizeof buf));
+    return 2;
+  }
+  const long k0 = mg_guideway_panel_index(&gw, from), k1 = mg_guideway_panel_index(&gw, to);
+  mg_status st = mg_em_write_coils_csv(em, out, k0, k1);
+  mg_em_destroy(em);
+  if (st != MG_OK) {
+    fprintf(stderr, "maglev coils: cannot write %s\n", out);
+    return 1;
+  }
+  printf("%s: coils of panels %ld..%ld (s = %.1f .. %.1f m), both walls\n", out, k0, k1, from, to);
   return 0;
 }

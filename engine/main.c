@@ -20,6 +20,7 @@ static const mg_cli_command commands[] = {
     {"replay", mg_cmd_replay, "step through a recorded run (HDF5): show, coils, forces, find, render"},
     {"render", mg_cmd_render, "render a recorded frame to PNG or a time range to a video"},
     {"render-modes", mg_cmd_render_modes, "draw a car body's bending mode (PNG) or animate it (video)"},
+    {"coils", mg_cmd_coils, "write the ground-coil positions a scene uses (irregularities included)"},
     {"bench", mg_cmd_bench, "benchmark: microseconds per step by phase, real-time factor"},
     {"help", NULL, "show this help"},
 };

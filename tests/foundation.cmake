@@ -25,7 +25,7 @@ foreach(h ${MG_PUBLIC_HEADERS})
 endforeach()
 
 # The command line as a user runs it (exit codes, messages, outputs).
-foreach(c help bad_scene run_outputs)
+foreach(c help bad_scene run_outputs coils)
   add_test(NAME cli.${c} COMMAND sh ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $<TARGET_FILE:maglev_cli> ${c}
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
   set_tests_properties(cli.${c} PROPERTIES LABELS quick)

@@ -15,7 +15,7 @@ case "$CASE" in
     expect_rc 0 "$M" --version; expect_out "maglev [0-9]"
     expect_rc 2 "$M" no-such-command; expect_err "unknown command 'no-such-command'"
     expect_rc 2 "$M"; expect_err "usage: maglev COMMAND"
-    for c in run check show scene-doc spectrum compare modes calibrate em-curve replay render render-modes bench; do
+    for c in run check show scene-doc spectrum compare modes calibrate em-curve replay render render-modes bench coils; do
       expect_rc 0 "$M" $c --help; expect_out "usage: maglev $c"
     done ;;
   bad_scene)
@@ -35,7 +35,19 @@ case "$CASE" in
     # The resolved scene reproduces the run exactly.
     expect_rc 0 "$M" run "$OUT.run/scene.yaml" -o "$OUT.rerun" --no-analysis
     cmp -s "$OUT.run/timeseries.csv" "$OUT.rerun/timeseries.csv" || fail "re-running scene.yaml gives a different time series"
-    expect_rc 0 "$M" show tests/scenes/short.yaml; expect_out "speed_kmh: 500"; expect_out "duration: 0.5" ;;
+    expect_rc 0 "$M" show tests/scenes/short.yaml; expect_out "speed_kmh: 500"; expect_out "duration: 0.5"
+    # --seed: another seed gives other irregularities, hence another run; the seed is recorded.
+    expect_rc 0 "$M" run tests/scenes/short.yaml -o "$OUT.seed" --no-analysis --seed 7
+    grep -q "^seed: 7$" "$OUT.seed/scene.yaml" || fail "seed not recorded in scene.yaml"
+    cmp -s "$OUT.run/timeseries.csv" "$OUT.seed/timeseries.csv" && fail "--seed 7 gives the same time series as seed 1"
+    true ;;
+  coils)
+    expect_rc 0 "$M" coils tests/scenes/short.yaml -o "$OUT.csv" --from 0 --to 30
+    head -1 "$OUT.csv" | grep -q "^wall,panel,coil,s_m,x_m,y_m,z_m,dy_m,dz_m$" || fail "coils header"
+    n=$(($(wc -l < "$OUT.csv") - 1)); [ "$n" -eq $((2 * 3 * 28)) ] || fail "$n coil rows, want 168 (3 panels x 28 x 2 walls)"
+    # coil errors < 5 mm: every |dy|, |dz| below the bound, and not all zero
+    awk -F, 'NR>1 { if ($8 > 0.005 || $8 < -0.005 || $9 > 0.005 || $9 < -0.005) bad=1; if ($8 != 0) nz=1 } END { exit bad || !nz }' "$OUT.csv" || fail "offsets outside the 5 mm bound or all zero"
+    expect_rc 1 "$M" coils tests/scenes/short.yaml -o /no/such/dir/c.csv; expect_err "cannot write" ;;
   *) fail "no case $CASE" ;;
 esac
 echo "1 passed, 0 failed"
