@@ -122,9 +122,12 @@ EM_CLONES void mg_em_rect_batch(const mg_em_gtab *tx, const mg_em_gtab *tz, doub
     side4(tz, ha, hb, fabs(rz), &d2, &g, &gs, &gd);
     const mg_v4d m2 = sg * g, z2 = sg * gs, k2 = sg * gd / d2, x2 = k2 * dx;
     const double sgx = rx < 0 ? -1.0 : 1.0, sgz = rz < 0 ? -1.0 : 1.0;
-    if (M) M[i] = MG_MU0_4PI * ((m1[0] + m1[1] + m1[2] + m1[3]) + (m2[0] + m2[1] + m2[2] + m2[3]));
-    grad[3 * i] = MG_MU0_4PI * (sgx * (x1[0] + x1[1] + x1[2] + x1[3]) + (x2[0] + x2[1] + x2[2] + x2[3]));
-    grad[3 * i + 1] = MG_MU0_4PI * (ry * (k1[0] + k1[1] + k1[2] + k1[3]) + ry * (k2[0] + k2[1] + k2[2] + k2[3]));
-    grad[3 * i + 2] = MG_MU0_4PI * ((z1[0] + z1[1] + z1[2] + z1[3]) + sgz * (z2[0] + z2[1] + z2[2] + z2[3]));
+    /* lanes summed at once: transpose (M, gx, gy, gz) x pairs, add the rows */
+    const mg_v4d part[4] = {m1 + m2, sgx * x1 + x2, ry * (k1 + k2), z1 + sgz * z2};
+    mg_v4d t4[4];
+    transpose4(part, t4);
+    const mg_v4d sum = MG_MU0_4PI * ((t4[0] + t4[1]) + (t4[2] + t4[3]));
+    if (M) M[i] = sum[0];
+    grad[3 * i] = sum[1], grad[3 * i + 1] = sum[2], grad[3 * i + 2] = sum[3];
   }
 }
