@@ -22,6 +22,7 @@ mg_plot_def mg_plot_def_default(void) {
 mg_plot_panel mg_plot_panel_default(void) {
   mg_plot_panel p;
   memset(&p, 0, sizeof p);
+  p.ydecades = 10;
   return p;
 }
 
@@ -97,8 +98,16 @@ static void write_script(FILE *f, const mg_plot_def *def, const mg_plot_panel *p
     fprintf(f, "\n");
     if (pa->xmin != 0 || pa->xmax != 0) fprintf(f, "set xrange [%.9g:%.9g]\n", pa->xmin, pa->xmax);
     else fprintf(f, "set autoscale x\n");
-    if (pa->ymin != 0 || pa->ymax != 0) fprintf(f, "set yrange [%.9g:%.9g]\n", pa->ymin, pa->ymax);
-    else fprintf(f, "set autoscale y\n");
+    double ytop = 0;
+    for (int s = 0; s < pa->nseries; s++)
+      for (size_t i = 0; i < pa->series[s].n; i++)
+        if (isfinite(pa->series[s].y[i]) && pa->series[s].y[i] > ytop) ytop = pa->series[s].y[i];
+    if (pa->ymin != 0 || pa->ymax != 0)
+      fprintf(f, "set yrange [%.9g:%.9g]\n", pa->ymin, pa->ymax);
+    else if (pa->logy && pa->ydecades > 0 && ytop > 0)
+      fprintf(f, "set yrange [%.9g:*]\n", ytop * pow(10.0, -pa->ydecades));
+    else
+      fprintf(f, "set autoscale y\n");
     fprintf(f, "plot ");
     for (int s = 0; s < pa->nseries; s++) {
       const char *label = pa->series[s].label;

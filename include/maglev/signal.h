@@ -254,6 +254,8 @@ typedef struct mg_plot_panel {
   int logx, logy;     /* 1 = logarithmic axis */
   double xmin, xmax;  /* axis range; both 0 = automatic */
   double ymin, ymax;
+  double ydecades;    /* log y, automatic range: show at most this many decades below the
+                         largest value (default 10; 0 = everything) */
   const mg_plot_series *series;
   int nseries;
 } mg_plot_panel;
