@@ -48,11 +48,13 @@ typedef struct em_bogie {
   em_panel *panel;           /* [maxpanel] */
   int nunit;
   em_unit *unit;             /* [maxunit] */
-  double *mg;                /* [2][nsc][maxunit][2 loops][4: M, dM/dx, dM/dy, dM/dz] */
-  /* batched rectangle pairs of this step: levitation loops (index into mg) and LSM coils */
+  /* SC coil - ground loop pairs within the coupling range in this step, in the order (wall w,
+   * SC coil k, unit u, loop l: upper then lower), each unit's two loops side by side */
   int npair;
-  int *pmap;                 /* [maxpair] offset in mg of the pair's M */
-  double *pr, *pm, *pg;      /* [maxpair][3] relative positions, [maxpair] M, [maxpair][3] gradients */
+  int *pmap;                 /* [maxpair] w * nsc + k of the pair (l = p & 1) */
+  int *punit;                /* [maxpair] u of the pair */
+  double *pr, *pm, *pg;      /* [maxpair][3] relative positions (SC - loop centre, panel frame),
+                                [maxpair] M [H], [maxpair][3] dM/d(SC position) [H/m] */
   int nlsm;
   int *lsm_wk;               /* [maxlsm] w * nsc + k of each LSM pair */
   double *lsm_f;             /* [maxlsm] I_SC I_LSM of each LSM pair [A^2] */
@@ -382,9 +384,9 @@ mg_em *mg_em_create(const mg_em_def *def_in, const mg_guideway *gw, int nbogie, 
     em_bogie *B = &em->bog[b];
     B->panel = calloc((size_t)em->maxpanel, sizeof(em_panel));
     B->unit = calloc((size_t)em->maxunit, sizeof(em_unit));
-    B->mg = calloc((size_t)(2 * em->nsc * em->maxunit * 2 * 4), sizeof(double));
     const size_t np = (size_t)em->maxpair, nl = (size_t)em->maxlsm + 1;
     B->pmap = malloc(np * sizeof(int));
+    B->punit = malloc(np * sizeof(int));
     B->pr = malloc(3 * np * sizeof(double));
     B->pm = malloc(np * sizeof(double));
     B->pg = malloc(3 * np * sizeof(double));
@@ -394,7 +396,7 @@ mg_em *mg_em_create(const mg_em_def *def_in, const mg_guideway *gw, int nbogie, 
     B->lr = malloc(3 * nl * sizeof(double));
     B->lg = malloc(3 * nl * sizeof(double));
     B->work = malloc(mg_em_rect_batch_work(em->maxpair > em->maxlsm ? em->maxpair : em->maxlsm) * sizeof(double));
-    if (!B->panel || !B->unit || !B->mg || !B->pmap || !B->pr || !B->pm || !B->pg || !B->lsm_wk ||
+    if (!B->panel || !B->unit || !B->punit || !B->pmap || !B->pr || !B->pm || !B->pg || !B->lsm_wk ||
         !B->lsm_f || !B->lsm_p || !B->lr || !B->lg || !B->work) {
       mg_diag_set(diag, MG_ERR_NOMEM, NULL, 0, 0, "out of memory");
       mg_em_destroy(em);
@@ -416,7 +418,7 @@ void mg_em_destroy(mg_em *em) {
     for (int b = 0; b < em->nbogie; b++) {
       free(em->bog[b].panel);
       free(em->bog[b].unit);
-      free(em->bog[b].mg);
+      free(em->bog[b].punit);
       free(em->bog[b].pmap);
       free(em->bog[b].pr);
       free(em->bog[b].pm);
@@ -587,8 +589,8 @@ static int unit_slot(mg_em *em, long g) {
   return slot;
 }
 
-/* Mutual inductances and gradients of bogie b's SC coils with the loops of its window (into
- * B->mg; pairs beyond the coupling range are zero), all pairs in one batch. Writes only B. */
+/* Mutual inductances and gradients of bogie b's SC coils with the loops of its window within the
+ * coupling range (the pair list B->p*), all pairs in one batch. Writes only B. */
 static int bogie_mutual(mg_em *em, int b, double t) {
   const mg_em_def *d = &em->def;
   em_bogie *B = &em->bog[b];
@@ -599,11 +601,7 @@ static int bogie_mutual(mg_em *em, int b, double t) {
       const double sk = B->s + (0.5 * (nsc - 1) - k) * d->sc_pitch, rng = d->coupling_range;
       for (int u = 0; u < B->nunit; u++) {
         const em_unit *U = &B->unit[u];
-        const size_t off = (((size_t)w * nsc + k) * em->maxunit + u) * 8;
-        if (rng > 0 && fabs(U->s - sk) > rng) {
-          memset(&B->mg[off], 0, 8 * sizeof *B->mg);
-          continue;
-        }
+        if (rng > 0 && fabs(U->s - sk) > rng) continue;
         const double *c = B->panel[U->pi].sc_loc[w][k];
         const double gapk = (w ? 1 : -1) * (c[1] - U->y[w]);
         if (!(gapk > em->touch_gap))
@@ -613,17 +611,13 @@ static int bogie_mutual(mg_em *em, int b, double t) {
           const double ca[3] = {U->x[w], U->y[w], U->z[w] + (l ? -d->lev_offset : d->lev_offset)};
           double *r = &B->pr[3 * B->npair];
           for (int i = 0; i < 3; i++) r[i] = c[i] - ca[i];
-          B->pmap[B->npair++] = (int)off + 4 * l;
+          B->punit[B->npair] = u;
+          B->pmap[B->npair++] = w * nsc + k;
         }
       }
     }
   mg_em_rect_batch(em->tab[0].v ? &em->tab[0] : NULL, &em->tab[1], d->lev_length, d->lev_height,
                    d->sc_length, d->sc_height, B->npair, B->pr, B->pm, B->pg, B->work);
-  for (int p = 0; p < B->npair; p++) {
-    double *mg = &B->mg[B->pmap[p]];
-    mg[0] = B->pm[p];
-    mg[1] = B->pg[3 * p], mg[2] = B->pg[3 * p + 1], mg[3] = B->pg[3 * p + 2];
-  }
   return 0;
 }
 
@@ -633,20 +627,17 @@ static int bogie_forces(mg_em *em, int b, double t, double dt) {
   const mg_em_def *d = &em->def;
   em_bogie *B = &em->bog[b];
   const int nsc = em->nsc;
-  for (int w = 0; w < 2; w++)
-    for (int k = 0; k < nsc; k++) {
-      const double Ik = B->I[w][k];
-      double psi = 0;
-      for (int u = 0; u < B->nunit; u++) {
-        const em_unit *U = &B->unit[u];
-        const double *mg = &B->mg[(((size_t)w * nsc + k) * em->maxunit + u) * 8];
-        const double iu = em->iloop[U->slot * 4 + 2 * w], il = em->iloop[U->slot * 4 + 2 * w + 1];
-        double *f = B->panel[U->pi].f_loc[w][k];
-        for (int a = 0; a < 3; a++) f[a] += Ik * (iu * mg[1 + a] + il * mg[5 + a]);
-        psi += iu * mg[0] + il * mg[4];
-      }
-      B->psi[w][k] = psi;
-    }
+  memset(B->psi, 0, sizeof B->psi);
+  for (int p = 0; p < B->npair; p += 2) {
+    const int w = B->pmap[p] / nsc, k = B->pmap[p] % nsc;
+    const em_unit *U = &B->unit[B->punit[p]];
+    const double Ik = B->I[w][k];
+    const double iu = em->iloop[U->slot * 4 + 2 * w], il = em->iloop[U->slot * 4 + 2 * w + 1];
+    const double *gu = &B->pg[3 * p], *gl = &B->pg[3 * p + 3];
+    double *f = B->panel[U->pi].f_loc[w][k];
+    for (int a = 0; a < 3; a++) f[a] += Ik * (iu * gu[a] + il * gl[a]);
+    B->psi[w][k] += iu * B->pm[p] + il * B->pm[p + 1];
+  }
   double F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
   for (int pi = 0; pi < B->npanel; pi++) {
     em_panel *P = &B->panel[pi];
@@ -786,16 +777,13 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
   if (rc) return rc;
   for (int b = 0; b < nb; b++) {
     const em_bogie *B = &em->bog[b];
-    for (int w = 0; w < 2; w++)
-      for (int k = 0; k < nsc; k++) {
-        const double Ik = B->I[w][k];
-        for (int u = 0; u < B->nunit; u++) {
-          const double *mg = &B->mg[(((size_t)w * nsc + k) * em->maxunit + u) * 8];
-          double *ph = &em->phil[B->unit[u].slot * 4 + 2 * w];
-          ph[0] += Ik * mg[0];
-          ph[1] += Ik * mg[4];
-        }
-      }
+    for (int p = 0; p < B->npair; p += 2) {
+      const int w = B->pmap[p] / nsc, k = B->pmap[p] % nsc;
+      const double Ik = B->I[w][k];
+      double *ph = &em->phil[B->unit[B->punit[p]].slot * 4 + 2 * w];
+      ph[0] += Ik * B->pm[p];
+      ph[1] += Ik * B->pm[p + 1];
+    }
   }
   double t1 = now_s();
   em->timing.mutual += t1 - t0;
