@@ -1,6 +1,7 @@
 /* Benchmark of the EM solver: microseconds per mg_em_step for the reference train's 4 bogies
- * (32 SC coils) at 500 km/h, with the phase split, and the force error of the coupling cut-off
- * against the full window. Usage: em_bench [steps] [coupling_range_m]. */
+ * (32 SC coils) at 500 km/h, with the phase split and 1 and 2 threads, and the force error of the
+ * tables and the coupling cut-off against the exact closed form over the full window.
+ * Usage: em_bench [steps]. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -12,7 +13,7 @@
 
 static double now_s(void) {
   struct timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts); /* CPU time: robust on a shared machine */
+  clock_gettime(CLOCK_MONOTONIC, &ts); /* wall clock (threads); the best of 3 segments is kept */
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
@@ -47,9 +48,13 @@ static double run(mg_em_def *d, int steps, double *fz, double *us, mg_em_timing 
   const double v = 500 / 3.6, dt = 0.5e-3;
   mg_em_body_state st[4];
   mg_em_wrench w[4];
-  double err = 0, t0 = 0;
+  double err = 0, t0 = 0, best = 1e30;
+  const int seg = (steps - steps / 4) / 3;
   for (int i = 0; i < steps; i++) {
-    if (i == steps / 4) t0 = now_s();
+    if (i >= steps / 4 && (i - steps / 4) % seg == 0) {
+      if (i > steps / 4) best = fmin(best, (now_s() - t0) / seg);
+      t0 = now_s();
+    }
     states(st, i * dt, v);
     if (mg_em_step(em, i * dt, dt, st, w)) {
       fprintf(stderr, "em_bench: %s\n", mg_em_last_error(em));
@@ -65,7 +70,7 @@ static double run(mg_em_def *d, int steps, double *fz, double *us, mg_em_timing 
         }
       }
   }
-  *us = 1e6 * (now_s() - t0) / (steps - steps / 4);
+  *us = 1e6 * best;
   *tm = mg_em_timing_get(em);
   mg_em_destroy(em);
   return err;
@@ -89,6 +94,11 @@ int main(int argc, char **argv) {
   printf("EM solver, 4 bogies (32 SC coils), 500 km/h, dt 0.5 ms, window %.1f pole pitches, LSM on, default coupling_range %.2f m\n",
          d.window, d.coupling_range);
   printf("  %.1f us/step  (mutual %.1f, circuits %.1f, forces+LSM %.1f us/step)\n", us,
+         1e6 * tm.mutual / tm.steps, 1e6 * tm.circuit / tm.steps, 1e6 * tm.force / tm.steps);
+  mg_em_def d2 = d;
+  d2.threads = 2;
+  run(&d2, steps, NULL, &us, &tm);
+  printf("  2 threads: %.1f us/step  (mutual %.1f, circuits %.1f, forces+LSM %.1f us/step)\n", us,
          1e6 * tm.mutual / tm.steps, 1e6 * tm.circuit / tm.steps, 1e6 * tm.force / tm.steps);
   /* the coupling cut-off against the full window (forces along a 2000-step run) */
   const double rng[] = {0, 3.0, 2.5, 2.0, 1.5};
