@@ -79,6 +79,10 @@ struct mg_em {
   /* ring of unit states, indexed by g & mask */
   int cap;
   long *tag, *stamp, *done;
+  int nadv;                  /* units advanced in this step (each once, owner: first bogie) */
+  int *adv_slot, *adv_owner; /* [nbogie * maxunit] */
+  double *adv_joule;         /* [nbogie * maxunit] Joule power of each [W] */
+  int stop;                  /* a per-bogie phase failed (read by every thread after a barrier) */
   double *im, *phiprev, *phil, *iloop;
   long step_no;
   mg_em_offset *offs;
@@ -373,9 +377,12 @@ mg_em *mg_em_create(const mg_em_def *def_in, const mg_guideway *gw, int nbogie, 
   em->phiprev = calloc(cap * nm, sizeof(double));
   em->phil = calloc(cap * 4, sizeof(double));
   em->iloop = calloc(cap * 4, sizeof(double));
+  em->adv_slot = malloc((size_t)nbogie * (size_t)em->maxunit * sizeof(int));
+  em->adv_owner = malloc((size_t)nbogie * (size_t)em->maxunit * sizeof(int));
+  em->adv_joule = malloc((size_t)nbogie * (size_t)em->maxunit * sizeof(double));
   em->bog = calloc((size_t)nbogie, sizeof(em_bogie));
   if (!em->tag || !em->stamp || !em->done || !em->im || !em->phiprev || !em->phil || !em->iloop ||
-      !em->bog) {
+      !em->bog || !em->adv_slot || !em->adv_owner || !em->adv_joule) {
     mg_diag_set(diag, MG_ERR_NOMEM, NULL, 0, 0, "out of memory");
     mg_em_destroy(em);
     return NULL;
@@ -438,6 +445,9 @@ void mg_em_destroy(mg_em *em) {
   free(em->phiprev);
   free(em->phil);
   free(em->iloop);
+  free(em->adv_slot);
+  free(em->adv_owner);
+  free(em->adv_joule);
   free(em->offs);
   free(em);
 }
@@ -736,45 +746,89 @@ static int bogie_forces(mg_em *em, int b, double t, double dt) {
   return 0;
 }
 
-/* Runs fn over the bogies, on em->threads threads when OpenMP is there (each bogie's work is
- * independent and writes only its own state, so the results do not depend on the thread count). */
-#define EM_FOR_BOGIES(em, b, body)                                                            \
-  do {                                                                                        \
-    const int nb_ = (em)->nbogie;                                                             \
-    EM_OMP_FOR((em)->threads)                                                                 \
-    for (int b = 0; b < nb_; b++) {                                                           \
-      body;                                                                                   \
-    }                                                                                         \
-  } while (0)
+/* Advances unit i of this step's list: mesh fluxes from the loop fluxes, the exact step, branch
+ * currents into iloop and the unit's Joule power. Touches only that unit's state. */
+static void advance_unit(mg_em *em, int i, double dt) {
+  const mg_em_circuit *C = &em->circ;
+  const int nm = C->nmesh, s = em->adv_slot[i];
+  double phi[MG_EM_MAX_MESH], dphi[MG_EM_MAX_MESH];
+  for (int m = 0; m < nm; m++) {
+    double f = 0;
+    for (int l = 0; l < 4; l++) {
+      const int br = C->loop_branch[l];
+      if (br >= 0) f += C->C[m][br] * C->sign[br] * em->phil[s * 4 + l];
+    }
+    phi[m] = f;
+  }
+  double *im = &em->im[s * nm], *pp = &em->phiprev[s * nm];
+  if (isnan(pp[0]) || !(dt > 0) || C->dt == 0) {
+    for (int m = 0; m < nm; m++) pp[m] = phi[m];
+  } else {
+    for (int m = 0; m < nm; m++) dphi[m] = phi[m] - pp[m], pp[m] = phi[m];
+    mg_em_circuit_advance(C, im, dphi);
+  }
+  /* branch currents; Joule loss */
+  double joule = 0;
+  for (int br = 0; br < C->nbranch; br++) {
+    double ib = 0;
+    for (int m = 0; m < nm; m++) ib += C->C[m][br] * im[m];
+    joule += C->Rb[br] * ib * ib;
+    if (C->kind[br] != MG_EM_BR_CABLE) em->iloop[s * 4 + C->kind[br]] = C->sign[br] * ib;
+  }
+  for (int l = 0; l < 4; l++)
+    if (C->loop_branch[l] < 0) em->iloop[s * 4 + l] = 0;
+  em->adv_joule[i] = joule;
+}
+
+/* Threads: the per-bogie phases (gather, mutual inductances, forces) and the unit circuits run as
+ * OpenMP work-sharing loops with a static schedule inside two parallel regions per step (a team of
+ * one when em->threads is 1 or OpenMP is absent). Each iteration writes only its own bogie or
+ * unit, and every sum over bogies or units (ring slots, loop fluxes, Joule power) runs on one
+ * thread in a fixed order, so the results do not depend on the thread count. */
 #ifdef _OPENMP
 #define EM_PRAGMA(x) _Pragma(#x)
-#define EM_OMP_FOR(n) EM_PRAGMA(omp parallel for num_threads(n) schedule(static) if ((n) > 1))
 #else
-#define EM_OMP_FOR(n)
+#define EM_PRAGMA(x)
 #endif
 
 int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, mg_em_wrench *out) {
-  const int nsc = em->nsc, nb = em->nbogie, nm = em->circ.nmesh;
+  const int nsc = em->nsc, nb = em->nbogie, nth = em->threads;
   em->err[0] = 0;
   em->step_no++;
-  double t0 = now_s();
-  /* 1. gather (per bogie), ring slots (serial: windows overlap), mutual inductances and
-   * gradients (per bogie), then the flux of each unit's loops (serial, fixed order) */
+  em->stop = 0;
+  double t0 = now_s(), t2 = 0;
+  /* 1. gather (per bogie), ring slots (one thread: windows overlap), mutual inductances and
+   * gradients (per bogie) */
   for (int b = 0; b < nb; b++) em->bog[b].st = bogies[b], em->bog[b].rc = 0;
-  EM_FOR_BOGIES(em, b, gather(em, b, t));
-  int rc = flush_errors(em);
-  if (rc) return rc;
-  for (int b = 0; b < nb; b++) {
-    em_bogie *B = &em->bog[b];
-    for (int u = 0; u < B->nunit; u++) {
-      em_unit *U = &B->unit[u];
-      U->slot = unit_slot(em, U->g);
-      if (U->slot < 0) return step_error(em, t, b, "internal: ground-unit ring collision");
+  int slot_fail = -1;
+  EM_PRAGMA(omp parallel num_threads(nth) if (nth > 1))
+  {
+    EM_PRAGMA(omp for schedule(static))
+    for (int b = 0; b < nb; b++) gather(em, b, t);
+    EM_PRAGMA(omp single)
+    {
+      for (int b = 0; b < nb && !em->stop; b++) em->stop = em->bog[b].rc != 0;
+      for (int b = 0; b < nb && !em->stop; b++) {
+        em_bogie *B = &em->bog[b];
+        for (int u = 0; u < B->nunit; u++) {
+          em_unit *U = &B->unit[u];
+          U->slot = unit_slot(em, U->g);
+          if (U->slot < 0) {
+            slot_fail = b, em->stop = 1;
+            break;
+          }
+        }
+      }
+    }
+    if (!em->stop) {
+      EM_PRAGMA(omp for schedule(static))
+      for (int b = 0; b < nb; b++) bogie_mutual(em, b, t);
     }
   }
-  EM_FOR_BOGIES(em, b, bogie_mutual(em, b, t));
-  rc = flush_errors(em);
+  if (slot_fail >= 0) return step_error(em, t, slot_fail, "internal: ground-unit ring collision");
+  int rc = flush_errors(em);
   if (rc) return rc;
+  /* the flux of each unit's loops (bogie order), and the list of units to advance (each once) */
   for (int b = 0; b < nb; b++) {
     const em_bogie *B = &em->bog[b];
     for (int p = 0; p < B->npair; p += 2) {
@@ -785,13 +839,7 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
       ph[1] += Ik * B->pm[p + 1];
     }
   }
-  double t1 = now_s();
-  em->timing.mutual += t1 - t0;
-  /* 2. circuits: each active unit advanced once */
-  if (em->circ.dt == 0 || fabs(dt - em->circ.dt) > 1e-12 * em->circ.dt) {
-    if (dt > 0) mg_em_circuit_set_dt(&em->circ, dt);
-  }
-  const mg_em_circuit *C = &em->circ;
+  em->nadv = 0;
   for (int b = 0; b < nb; b++) {
     em_bogie *B = &em->bog[b];
     B->joule = 0;
@@ -799,37 +847,28 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
       const int s = B->unit[u].slot;
       if (em->done[s] == em->step_no) continue;
       em->done[s] = em->step_no;
-      double phi[MG_EM_MAX_MESH], dphi[MG_EM_MAX_MESH];
-      for (int m = 0; m < nm; m++) {
-        double f = 0;
-        for (int l = 0; l < 4; l++) {
-          const int br = C->loop_branch[l];
-          if (br >= 0) f += C->C[m][br] * C->sign[br] * em->phil[s * 4 + l];
-        }
-        phi[m] = f;
-      }
-      double *im = &em->im[s * nm], *pp = &em->phiprev[s * nm];
-      if (isnan(pp[0]) || !(dt > 0) || C->dt == 0) {
-        for (int m = 0; m < nm; m++) pp[m] = phi[m];
-      } else {
-        for (int m = 0; m < nm; m++) dphi[m] = phi[m] - pp[m], pp[m] = phi[m];
-        mg_em_circuit_advance(C, im, dphi);
-      }
-      /* branch currents; Joule loss */
-      for (int br = 0; br < C->nbranch; br++) {
-        double ib = 0;
-        for (int m = 0; m < nm; m++) ib += C->C[m][br] * im[m];
-        B->joule += C->Rb[br] * ib * ib;
-        if (C->kind[br] != MG_EM_BR_CABLE) em->iloop[s * 4 + C->kind[br]] = C->sign[br] * ib;
-      }
-      for (int l = 0; l < 4; l++)
-        if (C->loop_branch[l] < 0) em->iloop[s * 4 + l] = 0;
+      em->adv_slot[em->nadv] = s, em->adv_owner[em->nadv++] = b;
     }
   }
-  double t2 = now_s();
+  double t1 = now_s();
+  em->timing.mutual += t1 - t0;
+  /* 2. circuits (per unit), 3. forces (per bogie): levitation coils, then LSM coils, world frame
+   * and torques */
+  if (em->circ.dt == 0 || fabs(dt - em->circ.dt) > 1e-12 * em->circ.dt) {
+    if (dt > 0) mg_em_circuit_set_dt(&em->circ, dt);
+  }
+  const int nadv = em->nadv;
+  EM_PRAGMA(omp parallel num_threads(nth) if (nth > 1))
+  {
+    EM_PRAGMA(omp for schedule(static))
+    for (int i = 0; i < nadv; i++) advance_unit(em, i, dt);
+    EM_PRAGMA(omp single)
+    t2 = now_s();
+    EM_PRAGMA(omp for schedule(static))
+    for (int b = 0; b < nb; b++) bogie_forces(em, b, t, dt);
+  }
+  for (int i = 0; i < nadv; i++) em->bog[em->adv_owner[i]].joule += em->adv_joule[i];
   em->timing.circuit += t2 - t1;
-  /* 3. forces (per bogie): levitation coils, then LSM coils, then world frame and torques */
-  EM_FOR_BOGIES(em, b, bogie_forces(em, b, t, dt));
   rc = flush_errors(em);
   if (rc) return rc;
   for (int b = 0; b < nb; b++) {
