@@ -145,8 +145,13 @@ static void threads_agree(void) {
       const double a = st[0][b][c], e = st[1][b][c], scale = fmax(fabs(a), 1e-3);
       worst = fmax(worst, fabs(a - e) / scale);
     }
-  printf("  largest relative difference of the bogie states %.3g; state hashes %016llx %016llx\n", worst,
-         (unsigned long long)h[0], (unsigned long long)h[1]);
+#ifdef _OPENMP
+  const char *omp = "OpenMP on";
+#else
+  const char *omp = "no OpenMP: both runs serial";
+#endif
+  printf("  largest relative difference of the bogie states %.3g; state hashes %016llx %016llx (%s)\n", worst,
+         (unsigned long long)h[0], (unsigned long long)h[1], omp);
   CHECK(worst <= 1e-12, "1 and 2 threads differ by %.3g relative", worst);
 }
 
