@@ -119,7 +119,8 @@ static const char *bench_help =
     "(simulated seconds per wall-clock second). Workloads: the elastic chain alone; the rigid\n"
     "train with levitation: linear; the rigid train with circuits (3 and 6 cars); the full study\n"
     "case (3 cars, 4 bogies, 32 SC coils, elastic middle car, curve; the study's dt). One thread\n"
-    "unless the name says 2 threads (simulation.threads: the EM solver's per-bogie phases).\n"
+    "unless the name says 2 threads (simulation.threads: the EM solver's per-bogie phases); the\n"
+    "scene's QuickStep iterations unless the name gives them.\n"
     "The last line reads `real-time factor: X.XX (full study case)` (one thread).\n"
     "\n"
     "  --quick        fewer steps (about 5 s in all)\n"
@@ -169,14 +170,16 @@ int mg_cmd_bench(int argc, char **argv) {
   struct {
     const char *name, *text;
     int chain, threads; /* threads: simulation.threads for the run (0: the scene's) */
+    int iterations;     /* QuickStep iterations (0: the scene's) */
   } work[] = {
-      {"elastic chain alone (37 nodes)", fullt, 1, 0},
-      {"rigid train, linear (3 cars)", lin, 0, 0},
-      {"rigid train, circuits (3 cars)", circ, 0, 1},
-      {"rigid train, circuits (6 cars)", six, 0, 1},
-      {"rigid train, circuits, 2 threads", circ, 0, 2},
-      {"full study case, 2 threads", fullt, 0, 2},
-      {"full study case (elastic, curve)", fullt, 0, 1},
+      {"elastic chain alone (37 nodes)", fullt, 1, 0, 0},
+      {"rigid train, linear (3 cars)", lin, 0, 0, 0},
+      {"rigid train, circuits (3 cars)", circ, 0, 1, 0},
+      {"rigid train, circuits (6 cars)", six, 0, 1, 0},
+      {"rigid train, circuits, 2 threads", circ, 0, 2, 0},
+      {"full study case, 35 iterations", fullt, 0, 1, 35},
+      {"full study case, 2 threads", fullt, 0, 2, 0},
+      {"full study case (elastic, curve)", fullt, 0, 1, 0},
   };
   machine();
   printf("%ld timed steps per workload after 200 warm-up steps; times in microseconds per step\n\n", n);
@@ -192,6 +195,7 @@ int mg_cmd_bench(int argc, char **argv) {
       return 2;
     }
     if (work[k].threads > 0) sc.threads = work[k].threads;
+    if (work[k].iterations > 0) sc.iterations = work[k].iterations;
     result r;
     int rc = work[k].chain ? bench_chain(&sc, n, &r) : bench_world(&sc, n, &r);
     if (rc) return 1;
