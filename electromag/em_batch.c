@@ -85,6 +85,9 @@ static inline __attribute__((always_inline)) void side4(const mg_em_gtab *t, dou
   jj = (jj & ~up) | (jmax & up);
   const mg_v4d v = y - __builtin_convertvector(jj, mg_v4d);
   mg_v4d r[4], q[4];
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC unroll 4
+#endif
   for (int c = 0; c < 4; c++) {
     const long long j = jj[c];
     /* the cell's coefficients of u^0 .. u^3, each for v^0 .. v^3 */
