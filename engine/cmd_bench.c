@@ -49,6 +49,7 @@ static int bench_chain(const mg_scene *sc, long steps, result *r) {
   mg_ode_init();
   dWorldID w = dWorldCreate();
   dWorldSetQuickStepNumIterations(w, sc->iterations);
+  dWorldSetQuickStepW(w, sc->sor_w);
   mg_beam_def def = sc->car[sc->ncar / 2].beam;
   def.length = sc->car[sc->ncar / 2].length;
   const double origin[3] = {0, 0, 0};
@@ -177,7 +178,7 @@ int mg_cmd_bench(int argc, char **argv) {
       {"rigid train, circuits (3 cars)", circ, 0, 1, 0},
       {"rigid train, circuits (6 cars)", six, 0, 1, 0},
       {"rigid train, circuits, 2 threads", circ, 0, 2, 0},
-      {"full study case, 35 iterations", fullt, 0, 1, 35},
+      {"full study case, 40 iterations", fullt, 0, 1, 40},
       {"full study case, 2 threads", fullt, 0, 2, 0},
       {"full study case (elastic, curve)", fullt, 0, 1, 0},
   };

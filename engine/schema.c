@@ -156,8 +156,11 @@ static const mg_schema_row sim_rows[] = {
     D(mg_scene, "settle", settle, 2.0, 0, 1e4, 0, "s",
       "settling time before the recorded window (kinetic relaxation to static equilibrium)"),
     E(mg_scene, "stepper", stepper, 0, stepper_words, "ODE stepper: quickstep (iterative) or step (direct)"),
-    I(mg_scene, "iterations", iterations, 40, 1, 10000, 0,
-      "QuickStep iterations; 40 keep the elastic car's accelerations within 0.1 % of dWorldStep (20 add solver noise above 100 Hz)"),
+    I(mg_scene, "iterations", iterations, 25, 1, 10000, 0,
+      "QuickStep iterations; with sor_w 1.5, 25 keep the elastic car's accelerations within 0.01 % of dWorldStep "
+      "(20 at ODE's default 1.3 add solver noise above 100 Hz: r.m.s. x3.7)"),
+    D(mg_scene, "sor_w", sor_w, 1.5, 0, 2, MG_F_MIN_EXCL | MG_F_MAX_EXCL, "",
+      "QuickStep successive over-relaxation factor (ODE's default 1.3; 1.5 converges the elastic chain fastest)"),
     I(mg_scene, "output_every", output_every, 1, 1, 1000000, 0, "write outputs every N steps"),
     I(mg_scene, "threads", threads, 1, 1, 64, 0,
       "worker threads of the EM solver's per-bogie phases (levitation: circuits; OpenMP); the results do not depend on it; 1 by default because sweeps run one process per core"),

@@ -82,6 +82,7 @@ mg_world *mg_world_create(const mg_model *m, const mg_world_opts *opts, mg_diag 
   w->ode = dWorldCreate();
   dWorldSetGravity(w->ode, 0, 0, -sc->gravity);
   dWorldSetQuickStepNumIterations(w->ode, sc->iterations);
+  dWorldSetQuickStepW(w->ode, sc->sor_w);
   dWorldSetAutoDisableFlag(w->ode, 0);
   double sink[MG_MAX_CARS + 1] = {0};
   if (!w->opts.hold_bogies) sink_estimate(m, sink);

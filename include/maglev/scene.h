@@ -85,6 +85,7 @@ typedef struct mg_scene {
   double settle;              /* settling time before the recorded window [s] */
   mg_stepper_kind stepper;
   int iterations;             /* QuickStep iterations */
+  double sor_w;               /* QuickStep successive over-relaxation factor */
   int output_every;           /* write every N steps */
   int threads;                /* worker threads for the EM solver */
   double max_offset;          /* a body further than this from its nominal track position stops the run [m] */

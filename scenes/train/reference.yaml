@@ -11,7 +11,8 @@ simulation:
   duration: 5.0
   settle: 2.0
   stepper: quickstep
-  iterations: 40            # QuickStep: 40 iterations match dWorldStep accelerations (20 add solver noise)
+  iterations: 25            # QuickStep with over-relaxation 1.5: the elastic car's accelerations
+  sor_w: 1.5                # match dWorldStep within 0.01 % (20 iterations at W 1.3: x3.7 noise)
 train:
   speed_kmh: 500
   start_s: 200.0
