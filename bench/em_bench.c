@@ -7,15 +7,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "maglev/em.h"
-
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts); /* wall clock (threads); the best of 3 segments is kept */
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 /* Bogie positions of the reference train (B1..B4 behind the lead bogie), small rotations. */
 static void states(mg_em_body_state *st, double t, double v) {
@@ -52,8 +45,8 @@ static double run(mg_em_def *d, int steps, double *fz, double *us, mg_em_timing 
   const int seg = (steps - steps / 4) / 3;
   for (int i = 0; i < steps; i++) {
     if (i >= steps / 4 && (i - steps / 4) % seg == 0) {
-      if (i > steps / 4) best = fmin(best, (now_s() - t0) / seg);
-      t0 = now_s();
+      if (i > steps / 4) best = fmin(best, (mg_clock() - t0) / seg);
+      t0 = mg_clock();
     }
     states(st, i * dt, v);
     if (mg_em_step(em, i * dt, dt, st, w)) {

@@ -10,7 +10,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "em_internal.h"
 
@@ -91,12 +90,6 @@ struct mg_em {
   mg_em_timing timing;
   char err[512];
 };
-
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 mg_em_def mg_em_def_default(void) {
   mg_em_def d;
@@ -796,7 +789,7 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
   em->err[0] = 0;
   em->step_no++;
   em->stop = 0;
-  double t0 = now_s(), t2 = 0;
+  double t0 = mg_clock(), t2 = 0;
   /* 1. gather (per bogie), ring slots (one thread: windows overlap), mutual inductances and
    * gradients (per bogie) */
   for (int b = 0; b < nb; b++) em->bog[b].st = bogies[b], em->bog[b].rc = 0;
@@ -850,7 +843,7 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
       em->adv_slot[em->nadv] = s, em->adv_owner[em->nadv++] = b;
     }
   }
-  double t1 = now_s();
+  double t1 = mg_clock();
   em->timing.mutual += t1 - t0;
   /* 2. circuits (per unit), 3. forces (per bogie): levitation coils, then LSM coils, world frame
    * and torques */
@@ -863,7 +856,7 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
     EM_PRAGMA(omp for schedule(static))
     for (int i = 0; i < nadv; i++) advance_unit(em, i, dt);
     EM_PRAGMA(omp single)
-    t2 = now_s();
+    t2 = mg_clock();
     EM_PRAGMA(omp for schedule(static))
     for (int b = 0; b < nb; b++) bogie_forces(em, b, t, dt);
   }
@@ -875,7 +868,7 @@ int mg_em_step(mg_em *em, double t, double dt, const mg_em_body_state *bogies, m
     memcpy(out[b].force, em->bog[b].force, sizeof out[b].force);
     memcpy(out[b].torque, em->bog[b].torque, sizeof out[b].torque);
   }
-  em->timing.force += now_s() - t2;
+  em->timing.force += mg_clock() - t2;
   em->timing.steps++;
   return 0;
 }

@@ -1,4 +1,5 @@
 /* Diagnostics, the log hook, the assert handler and ODE's handlers. */
+#define _POSIX_C_SOURCE 200809L
 #include "maglev/base.h"
 
 #include <ode/ode.h>
@@ -6,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #ifndef dDOUBLE
 #error "maglev needs ODE built with dDOUBLE"
@@ -70,6 +72,12 @@ void mg_assert_fail(const char *expr, const char *file, int line, const char *ms
 }
 
 const char *mg_version(void) { return MG_VERSION; }
+
+double mg_clock(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 /* ---- ODE handlers: ODE's defaults exit() or abort(); ours log and count ---- */
 static int g_ode_errors;

@@ -4,17 +4,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
 #include "maglev/maglev.h"
-
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 static void machine(void) {
   char model[256] = "unknown CPU";
@@ -61,9 +54,9 @@ static int bench_chain(const mg_scene *sc, long steps, result *r) {
     return 1;
   }
   dBodySetLinearVel(mg_beam_node_body(b, mg_beam_cg_node(b)), 0, 0.1, 0.1);
-  const double t0 = now_s();
+  const double t0 = mg_clock();
   for (long i = 0; i < steps; i++) dWorldQuickStep(w, sc->dt);
-  const double t = now_s() - t0;
+  const double t = mg_clock() - t0;
   memset(r, 0, sizeof *r);
   r->us = r->ode = 1e6 * t / steps;
   mg_beam_destroy(b);
@@ -90,10 +83,10 @@ static int bench_world(const mg_scene *sc, long steps, result *r) {
   for (int i = 0; i < 200; i++) mg_world_step(w);
   const mg_world_timing a = mg_world_timing_get(w);
   const mg_em_timing ea = mg_world_em(w) ? mg_em_timing_get(mg_world_em(w)) : (mg_em_timing){0};
-  const double t0 = now_s();
+  const double t0 = mg_clock();
   int failed = 0;
   for (long i = 0; i < steps && !failed; i++) failed = mg_world_step(w) != MG_OK;
-  const double t = now_s() - t0;
+  const double t = mg_clock() - t0;
   if (failed) fprintf(stderr, "maglev bench: the workload failed: %s\n", mg_world_error(w));
   const mg_world_timing b = mg_world_timing_get(w);
   const mg_em_timing eb = mg_world_em(w) ? mg_em_timing_get(mg_world_em(w)) : (mg_em_timing){0};

@@ -7,7 +7,6 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <time.h>
 
 #include "maglev/json.h"
 #include "maglev/model.h"
@@ -21,12 +20,6 @@ mg_run_opts mg_run_opts_default(void) {
   o.plot = 1;
   o.record_every = 1;
   return o;
-}
-
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
 /* mkdir -p */
@@ -136,7 +129,7 @@ static mg_status write_summary(const char *dir, const mg_scene *sc, const mg_run
 mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *res, mg_diag *diag) {
   mg_run_opts opts = opts_in ? *opts_in : mg_run_opts_default();
   mg_run_result r = {0};
-  const double t0 = now();
+  const double t0 = mg_clock();
   if (!opts.out_dir || make_dirs(opts.out_dir) != 0)
     return mg_diag_set(diag, MG_ERR_IO, opts.out_dir ? opts.out_dir : "", 0, 0,
                        "cannot create the output directory: %s", strerror(errno));
@@ -180,7 +173,7 @@ mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *
   mg_status st = mg_world_settle(w);
   const long nsteps = (long)llround(sc->duration / sc->dt);
   stats stt = {0};
-  double last_report = now();
+  double last_report = mg_clock();
   r.steps = (long)ceil(sc->settle / sc->dt);
   for (long i = 0; i < nsteps && st == MG_OK; i++) {
     st = mg_world_step(w);
@@ -201,8 +194,8 @@ mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *
       }
     }
     r.sim_time = o->t;
-    if (opts.progress && now() - last_report > 0.2) {
-      last_report = now();
+    if (opts.progress && mg_clock() - last_report > 0.2) {
+      last_report = mg_clock();
       fflush(ts);
       opts.progress(o->t, sc->duration, last_report - t0, r.steps, opts.progress_user);
     }
@@ -222,7 +215,7 @@ mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *
       mg_log(MG_LOG_WARN, "recording: %s", mg_diag_format(&rd, buf, sizeof buf));
     }
   }
-  r.wall = now() - t0;
+  r.wall = mg_clock() - t0;
   if (opts.progress) opts.progress(r.sim_time, sc->duration, r.wall, r.steps, opts.progress_user);
 
   /* Spectra and comfort figures of the recorded window. */

@@ -46,12 +46,6 @@ struct mg_world {
   char error[1024];
 };
 
-static double now_s(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
 mg_world_opts mg_world_opts_default(void) {
   mg_world_opts o = {0};
   return o;
@@ -404,17 +398,17 @@ static void measure(mg_world *w) {
 static mg_status step_once(mg_world *w) {
   const mg_scene *sc = &w->model->scene;
   mg_world_timing *tm = &w->timing;
-  double t0 = now_s(), t1;
+  double t0 = mg_clock(), t1;
   mg_train_apply_suspension(w->train);
   if (!w->opts.hold_bogies) {
     if (sc->levitation == MG_LEV_LINEAR) {
       apply_linear_levitation(w);
       apply_speed_control(w);
     } else {
-      t1 = now_s();
+      t1 = mg_clock();
       tm->forces += t1 - t0;
       mg_status st = apply_em(w);
-      t0 = now_s();
+      t0 = mg_clock();
       tm->em += t0 - t1;
       if (st) return st;
     }
@@ -422,21 +416,21 @@ static mg_status step_once(mg_world *w) {
   } else {
     move_held_bogies(w);
   }
-  t1 = now_s();
+  t1 = mg_clock();
   tm->forces += t1 - t0;
   if (sc->stepper == MG_STEP_QUICK)
     dWorldQuickStep(w->ode, sc->dt);
   else
     dWorldStep(w->ode, sc->dt);
   if (w->settling) relax_velocities(w);
-  t0 = now_s();
+  t0 = mg_clock();
   tm->ode += t0 - t1;
   w->t += sc->dt;
   w->steps++;
   tm->steps++;
   mg_status st = check_bodies(w);
   if (st == MG_OK) measure(w);
-  tm->output += now_s() - t0;
+  tm->output += mg_clock() - t0;
   return st;
 }
 

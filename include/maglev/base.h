@@ -49,6 +49,9 @@ void mg_assert_fail(const char *expr, const char *file, int line, const char *ms
 #define MG_ASSERT(cond, msg) \
   ((cond) ? (void)0 : mg_assert_fail(#cond, __FILE__, __LINE__, (msg)))
 
+/* A monotonic wall clock [s] for timing and progress reports (never used in the physics). */
+double mg_clock(void);
+
 /* Library version string, e.g. "0.1.0". */
 const char *mg_version(void);
 
