@@ -59,6 +59,9 @@ static void write_row(FILE *f, const mg_outputs *o) {
 /* Running statistics of the output accelerations (r.m.s. and peak, about zero and the mean). */
 typedef struct stats {
   double sum[2], sum2[2], peak[2];
+  int nbogie;
+  double heave[MG_MAX_CARS + 1], sway[MG_MAX_CARS + 1]; /* sums over the samples [m] */
+  double fz[MG_MAX_CARS + 1], fy[MG_MAX_CARS + 1];       /* [N] */
   long n;
 } stats;
 
@@ -68,6 +71,13 @@ static void stats_add(stats *s, const mg_outputs *o) {
     s->sum[k] += a[k];
     s->sum2[k] += a[k] * a[k];
     if (fabs(a[k]) > s->peak[k]) s->peak[k] = fabs(a[k]);
+  }
+  s->nbogie = o->nbogie;
+  for (int b = 0; b < o->nbogie; b++) {
+    s->heave[b] += o->bogie_heave[b];
+    s->sway[b] += o->bogie_sway[b];
+    s->fz[b] += o->bogie_force_z[b];
+    s->fy[b] += o->bogie_force_y[b];
   }
   s->n++;
 }
@@ -114,6 +124,19 @@ static mg_status write_summary(const char *dir, const mg_scene *sc, const mg_run
     mg_json_object_end(&j);
   }
   mg_json_object_end(&j);
+  /* Each bogie's mean position in the track frame and levitation forces over the window. */
+  mg_json_key(&j, "bogies");
+  mg_json_array_begin(&j);
+  for (int b = 0; b < st->nbogie; b++) {
+    const double n = st->n > 0 ? (double)st->n : 1.0;
+    mg_json_object_begin(&j);
+    mg_json_key(&j, "sink_m"); mg_json_number(&j, -st->heave[b] / n);
+    mg_json_key(&j, "lateral_m"); mg_json_number(&j, st->sway[b] / n);
+    mg_json_key(&j, "lift_N"); mg_json_number(&j, st->fz[b] / n);
+    mg_json_key(&j, "guidance_N"); mg_json_number(&j, st->fy[b] / n);
+    mg_json_object_end(&j);
+  }
+  mg_json_array_end(&j);
   if (an) {
     fprintf(f, ",\n");
     mg_analysis_write_json(f, an, 2);

@@ -32,6 +32,7 @@ case "$CASE" in
     done
     head -1 "$OUT.run/timeseries.csv" | grep -q "^t,acc_vertical,acc_lateral,disp_vertical,disp_lateral,speed,b1_heave" || fail "timeseries header"
     grep -q '"status": "ok"' "$OUT.run/summary.json" || fail "summary status"
+    grep -q '"sink_m"' "$OUT.run/summary.json" || fail "summary lacks the bogie sinks"
     # The resolved scene reproduces the run exactly.
     expect_rc 0 "$M" run "$OUT.run/scene.yaml" -o "$OUT.rerun" --no-analysis
     cmp -s "$OUT.run/timeseries.csv" "$OUT.rerun/timeseries.csv" || fail "re-running scene.yaml gives a different time series"
