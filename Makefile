@@ -21,7 +21,6 @@ build: setup $(BUILD)/CMakeCache.txt
 
 demo: build
 	$(BUILD)/engine/maglev run $(DEMO_SCENE) -o out/demo
-	@echo "demo outputs: out/demo/ (timeseries.csv, summary.json, scene.yaml, spectrum.csv, spectrum.png)"
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
