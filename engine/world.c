@@ -16,11 +16,10 @@
  * irregularities) per panel and wall, cached: levitation: linear follows it. Direct-mapped by
  * panel index; a panel's 28 coils are computed once when the train reaches it. */
 #define LINE_CACHE 32
-#define LINE_MAX_COILS 64
 typedef struct line_cache_entry {
   long panel;
   int valid;
-  double dy[LINE_MAX_COILS], dz[LINE_MAX_COILS]; /* track-frame deviation of each coil centre [m] */
+  double *dy, *dz; /* track-frame deviation of each coil centre [m] (em.lev_per_panel each) */
 } line_cache_entry;
 
 struct mg_world {
@@ -32,12 +31,13 @@ struct mg_world {
   mg_em *em;                 /* levitation: circuits */
   mg_em *layout;             /* levitation: linear on an irregular or curved guideway: coil layout only */
   line_cache_entry line[2][LINE_CACHE]; /* [wall: 0 left, 1 right] */
+  double *line_mem;          /* storage of the cache entries' arrays */
   mg_em_body_state *em_state;
   mg_em_wrench *em_out;
   double t;                  /* simulated time [s] (negative during settling) */
   long steps;
   int settling;
-  double *nominal_z;         /* each body's track-frame height at creation (static estimate) [m] */
+  double *nominal;           /* each body's track-frame (y, z) at creation (static estimate) [m] (nbody x 2) */
   double prev_vel[3];        /* measured body velocity at the previous step (accelerations) */
   int have_prev;
   mg_outputs out;
@@ -101,12 +101,19 @@ mg_world *mg_world_create(const mg_model *m, const mg_world_opts *opts, mg_diag 
   }
   if (sc->levitation == MG_LEV_LINEAR &&
       (sc->guideway.radius > 0 || sc->em.coil_error > 0 || sc->em.panel_error > 0 || sc->em.offsets_file[0])) {
-    if (sc->em.lev_per_panel > LINE_MAX_COILS) {
-      mg_diag_set(diag, MG_ERR_INPUT, sc->path, 0, 0, "em.lev_per_panel must be at most %d with levitation: linear",
-                  LINE_MAX_COILS);
+    const int n = sc->em.lev_per_panel;
+    w->line_mem = calloc((size_t)2 * LINE_CACHE * 2 * (size_t)n, sizeof *w->line_mem);
+    if (!w->line_mem) {
+      mg_diag_set(diag, MG_ERR_NOMEM, sc->path, 0, 0, "out of memory");
       mg_world_destroy(w);
       return NULL;
     }
+    for (int side = 0; side < 2; side++)
+      for (int k = 0; k < LINE_CACHE; k++) {
+        double *base = w->line_mem + ((size_t)side * LINE_CACHE + k) * 2 * n;
+        w->line[side][k].dy = base;
+        w->line[side][k].dz = base + n;
+      }
     w->layout = mg_em_create(&sc->em, &w->gw, m->nbogie, sc->seed, diag);
     if (!w->layout) {
       if (diag && !diag->file[0]) snprintf(diag->file, sizeof diag->file, "%s", sc->path);
@@ -116,10 +123,16 @@ mg_world *mg_world_create(const mg_model *m, const mg_world_opts *opts, mg_diag 
   }
   w->out.nbogie = m->nbogie;
   const int nbody = mg_train_body_count(w->train);
-  w->nominal_z = calloc((size_t)nbody, sizeof *w->nominal_z);
+  w->nominal = calloc((size_t)nbody * 2, sizeof *w->nominal);
+  if (!w->nominal) {
+    mg_diag_set(diag, MG_ERR_NOMEM, sc->path, 0, 0, "out of memory");
+    mg_world_destroy(w);
+    return NULL;
+  }
   for (int i = 0; i < nbody; i++) {
-    double s, y;
-    mg_guideway_project(&w->gw, dBodyGetPosition(mg_train_body(w->train, i)), &s, &y, &w->nominal_z[i]);
+    double s;
+    mg_guideway_project(&w->gw, dBodyGetPosition(mg_train_body(w->train, i)), &s, &w->nominal[2 * i],
+                        &w->nominal[2 * i + 1]);
   }
   return w;
 }
@@ -128,9 +141,10 @@ void mg_world_destroy(mg_world *w) {
   if (!w) return;
   mg_em_destroy(w->em);
   mg_em_destroy(w->layout);
+  free(w->line_mem);
   free(w->em_state);
   free(w->em_out);
-  free(w->nominal_z);
+  free(w->nominal);
   mg_train_destroy(w->train);
   if (w->ode) dWorldDestroy(w->ode);
   free(w);
@@ -158,25 +172,31 @@ static const line_cache_entry *line_panel(mg_world *w, int side, long k) {
 static void coil_line_offset(mg_world *w, int side, double s, double *dy, double *dz) {
   const mg_guideway_def *g = &w->gw.def;
   const int n = w->model->scene.em.lev_per_panel;
-  const double p = w->model->scene.em.lev_pitch;
-  /* Coil j of panel k sits at s = s0(k) + L/2 + (j - (n-1)/2) p (as the EM layout places it). */
-  long k = mg_guideway_panel_index(&w->gw, s);
-  const double x = s - (g->panel_offset + k * g->panel_length);
-  double fj = (x - 0.5 * g->panel_length) / p + 0.5 * (n - 1);
-  long j0 = (long)floor(fj);
-  const double a = fj - j0;
-  double y0, z0, y1, z1;
-  long k0 = k, k1 = k, j1 = j0 + 1;
-  if (j0 < 0) { k0 = k - 1; j0 = n - 1; }
-  if (j1 > n - 1) { k1 = k + 1; j1 = 0; }
-  const line_cache_entry *e0 = line_panel(w, side, k0);
-  y0 = e0->dy[j0];
-  z0 = e0->dz[j0];
-  const line_cache_entry *e1 = line_panel(w, side, k1);
-  y1 = e1->dy[j1];
-  z1 = e1->dz[j1];
-  *dy = (1 - a) * y0 + a * y1;
-  *dz = (1 - a) * z0 + a * z1;
+  const double p = w->model->scene.em.lev_pitch, L = g->panel_length;
+  /* Coil j of panel k sits at s = s0(k) + L/2 + (j - (n-1)/2) p (as the EM layout places it);
+   * the coil before s and the one after it may be on neighbouring panels, across a joint whose
+   * spacing differs from p. */
+  const long k = mg_guideway_panel_index(&w->gw, s);
+  const double s0 = g->panel_offset + k * L;
+  const long jf = (long)floor((s - s0 - 0.5 * L) / p + 0.5 * (n - 1));
+  long ka, ja, kb, jb;
+  if (jf < 0) {
+    ka = k - 1, ja = n - 1, kb = k, jb = 0;
+  } else if (jf >= n - 1) {
+    ka = k, ja = n - 1, kb = k + 1, jb = 0;
+  } else {
+    ka = k, ja = jf, kb = k, jb = jf + 1;
+  }
+  const double sa = g->panel_offset + ka * L + 0.5 * L + (ja - 0.5 * (n - 1)) * p;
+  const double sb = g->panel_offset + kb * L + 0.5 * L + (jb - 0.5 * (n - 1)) * p;
+  double a = sb > sa ? (s - sa) / (sb - sa) : 0.0;
+  if (a < 0) a = 0;
+  if (a > 1) a = 1;
+  const line_cache_entry *e0 = line_panel(w, side, ka);
+  const double y0 = e0->dy[ja], z0 = e0->dz[ja];
+  const line_cache_entry *e1 = line_panel(w, side, kb);
+  *dy = (1 - a) * y0 + a * e1->dy[jb];
+  *dz = (1 - a) * z0 + a * e1->dz[jb];
 }
 
 /* The guideway reference a magnet unit of one side follows in the linear model: the vertical
@@ -214,8 +234,20 @@ static void apply_linear_levitation(mg_world *w) {
         mg_guideway_project(&w->gw, p, &s, &y, &z);
         mg_guideway_frame(&w->gw, s, NULL, NULL, n, u);
         linear_reference(w, iy, s, &yref, &zref);
-        const double fz = -0.25 * (L->kz * (z - zref) + L->cz * dot3(v, u));
-        const double fy = -0.25 * (L->ky * (y - py - yref) + L->cy * dot3(v, n));
+        /* The dampers act on the motion relative to the coil line: its rate is its slope along
+         * the track times the speed (slope by a central difference over +-5 cm). */
+        double ydot_ref = 0, zdot_ref = 0;
+        if (w->layout) {
+          double t[3], ya, za, yb, zb;
+          mg_guideway_frame(&w->gw, s, NULL, t, NULL, NULL);
+          linear_reference(w, iy, s - 0.05, &ya, &za);
+          linear_reference(w, iy, s + 0.05, &yb, &zb);
+          const double vs = dot3(v, t);
+          ydot_ref = vs * (yb - ya) / 0.1;
+          zdot_ref = vs * (zb - za) / 0.1;
+        }
+        const double fz = -0.25 * (L->kz * (z - zref) + L->cz * (dot3(v, u) - zdot_ref));
+        const double fy = -0.25 * (L->ky * (y - py - yref) + L->cy * (dot3(v, n) - ydot_ref));
         dBodyAddForceAtPos(body, fz * u[0] + fy * n[0], fz * u[1] + fy * n[1], fz * u[2] + fy * n[2],
                            p[0], p[1], p[2]);
         fz_tot += fz;
@@ -242,7 +274,8 @@ static void apply_wheels(mg_world *w) {
         if (pen <= 0) continue;
         dBodyGetRelPointVel(body, ix * sc->bogie.magnet_x, iy * sc->bogie.magnet_y, 0, v);
         mg_guideway_frame(&w->gw, s, NULL, NULL, NULL, u);
-        double f = 0.25 * (sc->wheels.stiffness * pen - sc->wheels.damping * dot3(v, u));
+        const double vu = dot3(v, u); /* < 0: compressing */
+        double f = 0.25 * (sc->wheels.stiffness * pen - (vu < 0 ? sc->wheels.damping * vu : 0.0));
         if (f < 0) f = 0;
         dBodyAddForceAtPos(body, f * u[0], f * u[1], f * u[2], p[0], p[1], p[2]);
       }
@@ -326,6 +359,10 @@ static void move_held_bogies(mg_world *w) {
     const dReal *p = dBodyGetPosition(body);
     const double dt = w->model->scene.dt;
     dBodySetLinearVel(body, (r[0] - p[0]) / dt, (r[1] - p[1]) / dt, (r[2] - p[2]) / dt);
+    /* ... and they turn with the track on a curve. */
+    const mg_guideway_def *g = &w->gw.def;
+    const double yaw = (g->radius > 0 && s >= g->lead_in) ? (g->curve_left ? 1 : -1) * w->model->scene.speed / g->radius : 0;
+    dBodySetAngularVel(body, 0, 0, yaw);
   }
 }
 
@@ -345,14 +382,36 @@ static mg_status check_bodies(mg_world *w) {
       }
     double s, y, z;
     mg_guideway_project(&w->gw, p, &s, &y, &z);
-    const double zoff = z - w->nominal_z[i];
-    if (fabs(y) > sc->max_offset || fabs(zoff) > sc->max_offset) {
+    const double yoff = y - w->nominal[2 * i], zoff = z - w->nominal[2 * i + 1];
+    if (fabs(yoff) > sc->max_offset || fabs(zoff) > sc->max_offset) {
       snprintf(w->error, sizeof w->error,
                "t = %.6f s: body %s: %s offset %.4g m from its initial track position exceeds "
                "simulation.max_offset = %g m (the run diverged)",
-               w->t, mg_train_body_name(w->train, i), fabs(y) > sc->max_offset ? "lateral" : "vertical",
-               fabs(y) > sc->max_offset ? y : zoff, sc->max_offset);
+               w->t, mg_train_body_name(w->train, i), fabs(yoff) > sc->max_offset ? "lateral" : "vertical",
+               fabs(yoff) > sc->max_offset ? yoff : zoff, sc->max_offset);
       return MG_ERR_NUMERIC;
+    }
+  }
+  /* levitation: linear has no coil model to notice a closing gap: check the magnet planes
+   * (y = +-magnet_y of each bogie) against the walls, as the EM solver does (10 % of the gap). */
+  if (sc->levitation == MG_LEV_LINEAR && !w->opts.hold_bogies) {
+    const double gap0 = sc->guideway.wall_y - sc->bogie.magnet_y;
+    for (int b = 0; b < w->model->nbogie; b++) {
+      dVector3 p;
+      for (int ix = -1; ix <= 1; ix += 2)
+        for (int iy = -1; iy <= 1; iy += 2) {
+          dBodyGetRelPointPos(mg_train_bogie(w->train, b), ix * sc->bogie.magnet_x, iy * sc->bogie.magnet_y, 0, p);
+          double s, y, z;
+          mg_guideway_project(&w->gw, p, &s, &y, &z);
+          const double gap = sc->guideway.wall_y - iy * y;
+          if (gap < 0.1 * gap0) {
+            snprintf(w->error, sizeof w->error,
+                     "t = %.6f s: bogie %d: its %s magnet plane is %.4g m from the %s wall (nominal gap %g m): "
+                     "it touches the wall",
+                     w->t, b + 1, iy > 0 ? "left" : "right", gap, iy > 0 ? "left" : "right", gap0);
+            return MG_ERR_NUMERIC;
+          }
+        }
     }
   }
   char msg[512];

@@ -210,26 +210,17 @@ static void determinism(void) {
   CHECK(h[0] == golden, "state hash %016llx differs from the golden %016llx", (unsigned long long)h[0], golden);
 }
 
-/* A run that diverges stops with a message naming time, body and value, and keeps its files. */
-static void divergence_stops_cleanly(void) {
+/* Runs a scene that goes wrong: returns the message; the files written so far must be kept and
+ * the summary must say "failed". */
+static void failing_run(const char *text, const char *dir, mg_diag *d) {
   static mg_scene s;
-  /* Guidance far too weak for an uncanted 8000 m curve at 500 km/h: the train drifts outwards
-   * (its equilibrium would be about 0.45 m out) past max_offset. */
-  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n  duration: 3\n"
-            "  max_offset: 0.2\ntrain:\n  linear: {ky: 1.0e5}\nguideway: {radius: 8000}\n",
-            &s);
-  const char *dir = "build-test-out/diverge";
+  load_text(text, &s);
   mg_run_opts o = mg_run_opts_default();
   o.out_dir = dir;
   o.analyze = 0;
   mg_run_result r;
-  mg_diag d = {0};
-  mg_status st = mg_run(&s, &o, &r, &d);
+  mg_status st = mg_run(&s, &o, &r, d);
   CHECK(st == MG_ERR_NUMERIC, "status %d", st);
-  CHECK_STR_CONTAINS(d.message, "t = ");
-  CHECK_STR_CONTAINS(d.message, "s: body ");
-  CHECK_STR_CONTAINS(d.message, "lateral offset");
-  CHECK_STR_CONTAINS(d.message, "exceeds simulation.max_offset");
   CHECK(r.failed == 1 && r.sim_time > 0.05, "sim time %g", r.sim_time);
   char path[512];
   snprintf(path, sizeof path, "%s/timeseries.csv", dir);
@@ -239,6 +230,28 @@ static void divergence_stops_cleanly(void) {
   char status[64] = "";
   mg_json_file_get_string(path, "status", status, sizeof status, NULL);
   CHECK(!strcmp(status, "failed"), "summary status '%s'", status);
+}
+
+/* A run that diverges stops with a message naming time, body and value, and keeps its files:
+ * guidance far too weak for an uncanted 8000 m curve at 500 km/h drifts the train outwards (its
+ * equilibrium would be about 0.45 m out, beyond the 0.15 m gap). */
+static void divergence_stops_cleanly(void) {
+  mg_diag d = {0};
+  /* With a tight max_offset the offset check fires first ... */
+  failing_run("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n  duration: 3\n"
+              "  max_offset: 0.05\ntrain:\n  linear: {ky: 1.0e5}\nguideway: {radius: 8000}\n",
+              "build-test-out/diverge", &d);
+  CHECK_STR_CONTAINS(d.message, "t = ");
+  CHECK_STR_CONTAINS(d.message, "s: body ");
+  CHECK_STR_CONTAINS(d.message, "lateral offset");
+  CHECK_STR_CONTAINS(d.message, "exceeds simulation.max_offset = 0.05 m");
+  /* ... with the default one the magnet plane reaches the wall. */
+  failing_run("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n  duration: 3\n"
+              "train:\n  linear: {ky: 1.0e5}\nguideway: {radius: 8000}\n",
+              "build-test-out/diverge-wall", &d);
+  CHECK_STR_CONTAINS(d.message, "s: bogie ");
+  CHECK_STR_CONTAINS(d.message, "magnet plane is");
+  CHECK_STR_CONTAINS(d.message, "it touches the wall");
 }
 
 MGT_MAIN(MGT_CASE(static_deflection), MGT_CASE(bounce_frequency), MGT_CASE(sway_frequency), MGT_CASE(determinism),
