@@ -136,7 +136,7 @@ int mg_cmd_run(int argc, char **argv) {
   }
   printf("%s: %.3f s simulated (+%.3f s settling) in %.2f s wall (%.2fx real time, %ld steps)\n",
          scene.name, res.sim_time, scene.settle, res.wall,
-         res.wall > 0 ? (res.sim_time + scene.settle) / res.wall : 0, res.steps);
+         res.wall > 0 ? res.steps * scene.dt / res.wall : 0, res.steps);
   printf("outputs: %s/ (timeseries.csv, summary.json, scene.yaml%s)\n", out,
          analyze ? ", spectrum.csv, spectrum.png" : "");
   if (record) printf("recording: %s\n", record);

@@ -74,7 +74,7 @@ mg_model *mg_model_create(const mg_scene *scene, mg_diag *diag) {
     const double Rr = Kz * b * b + c->suspension.roll_stiffness - mc->mass * g * h;
     const double Rmin = w2 * (Ix + mc->mass * h * h);
     if (!(Rr > Rmin)) {
-      mg_diag_set(diag, MG_ERR_INPUT, scene->path, c->line, 1,
+      mg_diag_set(diag, MG_ERR_INPUT, c->file, c->line, 1,
                   "train.cars.%s.suspension: the lower sway-roll mode cannot reach sway_hz = %g Hz: the roll "
                   "stiffness (air springs %.4g + roll_stiffness %.4g - m g h %.4g N m/rad) must exceed %.4g "
                   "N m/rad; set roll_stiffness above %.4g N m/rad, or lower sway_hz",

@@ -106,8 +106,8 @@ static mg_status write_summary(const char *dir, const mg_scene *sc, const mg_run
   mg_json_key(&j, "simulated"); mg_json_number(&j, r->sim_time);
   mg_json_key(&j, "steps"); mg_json_int(&j, r->steps);
   mg_json_key(&j, "wall_time"); mg_json_number(&j, r->wall);
-  mg_json_key(&j, "real_time_factor");
-  mg_json_number(&j, r->wall > 0 ? (r->sim_time + sc->settle) / r->wall : 0);
+  mg_json_key(&j, "real_time_factor"); /* simulated time of every step taken, settling included */
+  mg_json_number(&j, r->wall > 0 ? r->steps * sc->dt / r->wall : 0);
   mg_json_key(&j, "speed_kmh"); mg_json_number(&j, sc->speed * 3.6);
   const char *axes[2] = {"vertical", "lateral"};
   mg_json_key(&j, "acceleration");
@@ -163,7 +163,7 @@ mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *
   fclose(fs);
 
   mg_model *model = mg_model_create(sc, diag);
-  if (!model) return diag ? MG_ERR_INPUT : MG_ERR_INPUT;
+  if (!model) return diag && diag->message[0] ? MG_ERR_INPUT : MG_ERR_NOMEM;
   mg_world_opts wopts = mg_world_opts_default();
   mg_world *w = mg_world_create(model, &wopts, diag);
   if (!w) {
@@ -197,7 +197,7 @@ mg_status mg_run(const mg_scene *sc, const mg_run_opts *opts_in, mg_run_result *
   const long nsteps = (long)llround(sc->duration / sc->dt);
   stats stt = {0};
   double last_report = mg_clock();
-  r.steps = (long)ceil(sc->settle / sc->dt);
+  r.steps = mg_world_timing_get(w).steps; /* the settling steps actually taken */
   for (long i = 0; i < nsteps && st == MG_OK; i++) {
     st = mg_world_step(w);
     r.steps++;

@@ -142,10 +142,20 @@ static mg_status parse_value(const mg_schema_row *r, const mg_ynode *n, char *ba
         snprintf(detail, sizeof detail, "a whole number, got %s", n->value);
         return err_at(d, n, "%s must be %s", path, detail);
       }
-      if (r->type == MG_T_INT)
+      if (r->type == MG_T_INT) {
         *(int *)p = (int)v;
-      else
-        *(uint64_t *)p = strtoull(n->value, NULL, 10);
+      } else {
+        /* Whole numbers up to 2^64 - 1, digits only (a double would lose digits). */
+        char *end;
+        errno = 0;
+        const unsigned long long u = strtoull(n->value, &end, 10);
+        if (n->value[0] == '-' || *end || errno == ERANGE) {
+          snprintf(detail, sizeof detail, "a whole number of decimal digits (0 to 18446744073709551615), got %s",
+                   n->value);
+          return err_at(d, n, "%s must be %s", path, detail);
+        }
+        *(uint64_t *)p = u;
+      }
       return MG_OK;
     case MG_T_BOOL:
       if (n->kind == MG_Y_SCALAR && !n->quoted && (!strcmp(n->value, "true") || !strcmp(n->value, "false"))) {
@@ -219,6 +229,7 @@ static mg_status parse_value(const mg_schema_row *r, const mg_ynode *n, char *ba
         apply_defaults(r->sub, item);
         snprintf(item + r->name_offset, MG_NAME_MAX, "%s", k->value);
         *(int *)(item + r->line_offset) = k->line;
+        snprintf(item + r->file_offset, MG_PATH_MAX, "%s", k->file);
         if (n->items[i]->kind != MG_Y_MAP)
           return err_at(d, n->items[i], "%s must be %s", ip, "a mapping of keys");
         if ((st = parse_table(r->sub, n->items[i], item, ip, d))) return st;
@@ -290,6 +301,11 @@ static mg_status semantic_checks(mg_scene *s, const mg_ynode *root, mg_diag *d) 
       return key_err(d, cn, "rear_support",
                          "train.cars.%s.rear_support must be greater than front_support (%g m), got %g",
                          c->name, c->front_support, c->rear_support);
+    if (!(c->front_support < 0.5 * c->length && c->rear_support > 0.5 * c->length))
+      return key_err(d, cn, "front_support",
+                     "train.cars.%s: the car's centre (%g m behind its front end) must lie between its supports "
+                     "(front_support %g m, rear_support %g m)",
+                     c->name, 0.5 * c->length, c->front_support, c->rear_support);
     if (c->rear_support > c->length)
       return key_err(d, cn, "rear_support",
                          "train.cars.%s.rear_support must be at most the car length (%g m), got %g",
@@ -319,6 +335,29 @@ static mg_status semantic_checks(mg_scene *s, const mg_ynode *root, mg_diag *d) 
                          "train.cars.%s.box must have three positive sizes", c->name);
     }
   }
+  /* The train's bodies fit the world's tables (bodies/train.c: 1024). */
+  {
+    int nbody = s->ncar + 1;
+    for (int i = 0; i < s->ncar; i++) nbody += s->car[i].elastic ? s->car[i].beam.nodes - 1 : 0;
+    if (nbody > 1024) {
+      const mg_ynode *tr = mg_ynode_get(root, "train");
+      return key_err(d, tr ? tr : root, tr ? "cars" : NULL,
+                     "train.cars: %d bodies (bogies, cars, elastic nodes) exceed the 1024 a train may have", nbody);
+    }
+  }
+  /* A curve is followed for at most half a circle (the track frame's projection is exact there). */
+  if (s->guideway.radius > 0) {
+    double length = 0;
+    for (int i = 0; i < s->ncar; i++) length += s->car[i].length;
+    const double arc_end = s->start_s + s->speed * (s->settle + s->duration) + 50.0;
+    if (arc_end - s->guideway.lead_in > M_PI * s->guideway.radius || s->start_s - length < -M_PI * s->guideway.radius) {
+      const mg_ynode *g = mg_ynode_get(root, "guideway");
+      return key_err(d, g ? g : root, g ? "radius" : NULL,
+                     "guideway.radius %g m: the run covers %.0f m of the curve, more than half a circle (%.0f m); "
+                     "shorten simulation.duration or enlarge the radius",
+                     s->guideway.radius, arc_end - s->guideway.lead_in, M_PI * s->guideway.radius);
+    }
+  }
   if (s->settle > 0 && s->settle < 10 * s->dt) {
     const mg_ynode *sim = mg_ynode_get(root, "simulation");
     return key_err(d, sim ? sim : root, sim ? "settle" : NULL,
@@ -339,6 +378,11 @@ static mg_status em_checks(const mg_scene *s, const mg_ynode *root, mg_diag *d) 
   if (em) {
     mg_em_destroy(em);
     return MG_OK;
+  }
+  /* An error inside another file (the offsets CSV) keeps its own file and line. */
+  if (ed.file[0] && ed.line > 0) {
+    *d = ed;
+    return MG_ERR_INPUT;
   }
   /* Every "em.KEY" / "guideway.KEY" the message names; prefer one set in the scene's own file
    * (the one being loaded), else one set in a base file, else the section. */
@@ -543,7 +587,8 @@ void mg_scene_write_doc(FILE *f) {
           "a test checks that this file is in step. Do not edit by hand. -->\n\n"
           "A scene is a YAML mapping. `extends: FILE` (relative to the scene file) loads another "
           "scene first and merges this one on top of it: mappings merge key by key, any other "
-          "value replaces. Unknown keys, duplicate keys, wrong types, values out of range and missing "
+          "value replaces (so a derived scene can change or add cars under `train.cars`, not remove "
+          "one). Unknown keys, duplicate keys, wrong types, values out of range and missing "
           "required keys are errors that name the file, line, column and key. Speeds are given in "
           "km/h; everything else is SI.\n");
   doc_table(f, &mg_scene_schema, "");

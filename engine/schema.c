@@ -142,6 +142,7 @@ static const mg_schema_row train_rows[] = {
     {.key = "cars", .type = MG_T_NAMED_MAP, .offset = offsetof(mg_scene, car), .sub = &car_table,
      .count_offset = offsetof(mg_scene, ncar), .item_size = sizeof(mg_car_def),
      .name_offset = offsetof(mg_car_def, name), .line_offset = offsetof(mg_car_def, line),
+     .file_offset = offsetof(mg_car_def, file),
      .capacity = MG_MAX_CARS, .flags = MG_F_REQUIRED, .unit = "",
      .doc = "the car bodies, front to rear, each under its own name; N cars run on N+1 articulated bogies"},
     S(mg_scene, "bogie", bogie, bogie_table, "bogie parameters"),

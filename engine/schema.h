@@ -42,8 +42,9 @@ typedef struct mg_schema_row {
   const char *const *enums; /* NULL-terminated words of an enum */
   const mg_schema_table *sub; /* SECTION / NAMED_MAP */
   /* NAMED_MAP: the array of item structs is at `offset`; the count (int) at count_offset; each
-   * item's name (char[MG_NAME_MAX]) at name_offset and source line (int) at line_offset. */
-  size_t count_offset, item_size, name_offset, line_offset;
+   * item's name (char[MG_NAME_MAX]) at name_offset, its source line (int) at line_offset and file
+   * (char[MG_PATH_MAX]) at file_offset. */
+  size_t count_offset, item_size, name_offset, line_offset, file_offset;
   int capacity;
 } mg_schema_row;
 

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <yaml.h>
 
 #define MG_EXTENDS_DEPTH 16
@@ -175,9 +176,16 @@ static mg_status parse_root(mg_ytree *t, const char *text, size_t len, const cha
   while (!done && next_event(&ps, &ev)) {
     switch (ev.type) {
       case YAML_STREAM_START_EVENT:
-      case YAML_DOCUMENT_START_EVENT:
-        break;
       case YAML_DOCUMENT_END_EVENT:
+        break;
+      case YAML_DOCUMENT_START_EVENT:
+        if (root) {
+          ps.st = mg_diag_set(diag, MG_ERR_INPUT, ps.file, (int)ev.start_mark.line + 1,
+                              (int)ev.start_mark.column + 1,
+                              "more than one YAML document (---): a scene file holds one mapping");
+          done = 1;
+        }
+        break;
       case YAML_STREAM_END_EVENT:
         done = 1;
         break;
@@ -244,15 +252,39 @@ static void merge_into(mg_ynode *base, mg_ynode *over) {
 }
 
 static char *read_file(const char *path, size_t *len) {
+  struct stat sb;
+  if (stat(path, &sb) == 0 && !S_ISREG(sb.st_mode)) {
+    errno = EISDIR;
+    return NULL;
+  }
   FILE *f = fopen(path, "rb");
   if (!f) return NULL;
-  size_t cap = 4096, n = 0;
+  size_t cap = 8192, n = 0;
   char *buf = malloc(cap);
   for (;;) {
-    if (n + 4096 > cap) buf = realloc(buf, cap *= 2);
+    if (!buf) {
+      fclose(f);
+      errno = ENOMEM;
+      return NULL;
+    }
+    if (n + 4097 > cap) {
+      char *nb = realloc(buf, cap *= 2);
+      if (!nb) {
+        free(buf);
+        buf = NULL;
+        continue;
+      }
+      buf = nb;
+    }
     size_t r = fread(buf + n, 1, 4096, f);
     n += r;
     if (r < 4096) break;
+  }
+  if (ferror(f)) {
+    fclose(f);
+    free(buf);
+    errno = EIO;
+    return NULL;
   }
   fclose(f);
   buf[n] = 0;

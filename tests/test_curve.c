@@ -56,19 +56,48 @@ static void balance_speed(void) {
   CHECK_REL(mv, G * (1 / cos(PHI) - 1), 0.01, "vertical specific force above 1 g at balance speed");
 }
 
-/* Away from balance the car feels the cant deficiency/excess; the sign follows v^2/R cos(phi) -
- * g sin(phi) (outwards = to the right on a left curve = negative lateral in the car frame is
- * inwards... the car's lateral axis points left, towards the centre, so a deficiency reads
- * positive). The car rolls outwards on its suspension, which adds to the magnitude. */
-static void cant_deficiency_sign(void) {
-  double mv, ml;
-  run_means("", 500.0, 0.5, &mv, &ml);
-  const double v = 500 / 3.6, track = v * v / R * cos(PHI) - G * sin(PHI);
-  printf("  500 km/h: mean lateral %.4f m/s^2 (track frame %.4f, plus the car's roll)\n", ml, track);
-  CHECK(ml > track && ml < 1.5 * track, "lateral %g outside [%g, %g]", ml, track, 1.5 * track);
-  run_means("", 300.0, 0.5, &mv, &ml);
-  const double v3 = 300 / 3.6, track3 = v3 * v3 / R * cos(PHI) - G * sin(PHI);
-  CHECK(ml < 0 && ml > 1.5 * track3 && ml < track3, "300 km/h lateral %g (track %g)", ml, track3);
+/* Away from balance the car feels the cant deficiency (or excess) f_n = v^2/R cos(phi) - g sin(phi)
+ * along the track's lateral axis, and it rolls outwards on its suspension and with its bogies,
+ * which adds f_u sin(theta) in its own frame (f_u: the vertical specific force). Statics of the
+ * middle car: theta_car = h m f_n / (K_z b^2 + K_roll - m f_u h); its bogies roll by
+ * h f_n (sum of the car-end masses they carry) / (k_z,lev b_m^2) (the levitation springs at the
+ * magnet units). Expected reading f_n cos(theta) + f_u sin(theta), theta = theta_car + theta_bogie. */
+static double expected_lateral(double v) {
+  const char *src = getenv("MG_SOURCE_DIR");
+  char path[1024];
+  snprintf(path, sizeof path, "%s/scenes/train/reference.yaml", src ? src : ".");
+  static mg_scene s;
+  mg_diag d = {0};
+  CHECK(mg_scene_load(path, &s, &d) == MG_OK, "%s", d.message);
+  mg_model *m = mg_model_create(&s, &d);
+  const int c = m->measured_car;
+  const mg_model_car *mc = &m->car[c];
+  const double fn = v * v / R * cos(PHI) - G * sin(PHI), fu = v * v / R * sin(PHI) + G * cos(PHI);
+  const double h = s.car[c].suspension.height, b = s.car[c].suspension.spring_y;
+  const double Kz = mc->end[0].kz + mc->end[1].kz, Kr = mc->end[0].kroll + mc->end[1].kroll;
+  const double th_car = h * mc->mass * fn / (Kz * b * b + Kr - mc->mass * fu * h);
+  /* The car's bogies (front end's): the masses of the car ends they carry. */
+  const int bog = mc->end[0].bogie;
+  double carried = 0;
+  for (int k = 0; k < m->ncar; k++)
+    for (int e = 0; e < 2; e++)
+      if (m->car[k].end[e].bogie == bog) carried += m->car[k].end[e].load / s.gravity;
+  const double th_bog = h * fn * carried / (s.linear.kz * s.bogie.magnet_y * s.bogie.magnet_y);
+  const double th = th_car + th_bog;
+  mg_model_destroy(m);
+  return fn * cos(th) + fu * sin(th);
+}
+
+static void cant_deficiency(void) {
+  const double speeds[2] = {500.0, 300.0};
+  for (int k = 0; k < 2; k++) {
+    double mv, ml;
+    run_means("", speeds[k], 0.5, &mv, &ml);
+    const double v = speeds[k] / 3.6, want = expected_lateral(v);
+    printf("  %.0f km/h: mean lateral %.4f m/s^2, statics %.4f (track frame alone %.4f)\n", speeds[k], ml, want,
+           v * v / R * cos(PHI) - G * sin(PHI));
+    CHECK_REL(ml, want, 0.01, "lateral specific force in the car frame");
+  }
 }
 
 /* On the curve the coil line is a polygon of 12.58 m chords: its lateral deviation repeats at the
@@ -97,4 +126,4 @@ static void panel_passing_peak(void) {
   CHECK_ABS(lat->peaks[0].frequency, fp, an.df, "strongest lateral peak at the panel-passing frequency [Hz]");
 }
 
-MGT_MAIN(MGT_CASE(balance_speed), MGT_CASE(cant_deficiency_sign), MGT_CASE(panel_passing_peak))
+MGT_MAIN(MGT_CASE(balance_speed), MGT_CASE(cant_deficiency), MGT_CASE(panel_passing_peak))

@@ -34,7 +34,9 @@ static void rms_with(const char *stepper, int iterations, double *rv, double *rl
   }
   *rv = sqrt(sv2 / n - (sv / n) * (sv / n));
   *rl = sqrt(sl2 / n - (sl / n) * (sl / n));
-  CHECK(mg_world_find_body(w, "car2.node18") >= 0, "CG node named car2.node18");
+  const int i18 = mg_world_find_body(w, "car2.node18");
+  CHECK(i18 >= 0 && mg_train_car_cg_body(mg_world_train(w), 1) == mg_world_body(w, i18),
+        "the outputs are measured at node 18 of the middle car");
   mg_world_destroy(w);
   mg_model_destroy(m);
 }
@@ -51,8 +53,9 @@ static void quickstep_matches_direct(void) {
   rms_with("step", s.iterations, &dv, &dl);
   printf("  r.m.s. vertical %.6g (QuickStep %d) vs %.6g (dWorldStep); lateral %.6g vs %.6g m/s^2\n", qv,
          s.iterations, dv, ql, dl);
-  CHECK_REL(qv, dv, 0.01, "vertical r.m.s., QuickStep vs dWorldStep");
-  CHECK_REL(ql, dl, 0.01, "lateral r.m.s., QuickStep vs dWorldStep");
+  /* The scene's claim: within 0.01 % (measured -0.009 %); 0.1 % leaves room for other machines. */
+  CHECK_REL(qv, dv, 0.001, "vertical r.m.s., QuickStep vs dWorldStep");
+  CHECK_REL(ql, dl, 0.001, "lateral r.m.s., QuickStep vs dWorldStep");
 }
 
 MGT_MAIN(MGT_CASE(quickstep_matches_direct))

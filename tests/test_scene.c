@@ -90,6 +90,14 @@ static void yaml_syntax(void) {
 }
 
 static void semantic(void) {
+  expect_error("train:\n  cars:\n    a:\n      length: 28\n      mass: 1000\n      front_support: 0\n"
+               "      rear_support: 10\n",
+               6, "the car's centre (14 m behind its front end) must lie between its supports");
+  expect_error("seed: 1e3\n" BASE, 1, "seed must be a whole number of decimal digits");
+  expect_error("seed: -3\n" BASE, 1, "seed must be");
+  expect_error(BASE "---\nname: second\n", 8, "more than one YAML document");
+  expect_error("extends: scenes\n" BASE, 1, "extends: cannot read");
+  expect_error(BASE "guideway:\n  radius: 300\n", 9, "more than half a circle");
   expect_error("train:\n  cars:\n    a:\n      length: 20\n      mass: 1000\n      front_support: 5\n"
                "      rear_support: 30\n",
                7, "rear_support must be at most the car length");

@@ -6,6 +6,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "maglev/maglev.h"
 #include "mgtest.h"
@@ -36,7 +37,9 @@ static void kick(double yaw_damping, double T, double *early, double *late) {
   const long n = (long)(T / s.dt);
   for (long i = 0; i < n; i++) {
     if (mg_world_step(w) != MG_OK) {
-      *late = 1.0; /* touched the wall: certainly not decaying */
+      /* Only reaching the wall counts as growth; any other failure is a failure of the test. */
+      CHECK(strstr(mg_world_error(w), "touches") != NULL, "unexpected failure: %s", mg_world_error(w));
+      *late = 1.0;
       break;
     }
     const mg_outputs *o = mg_world_outputs(w);

@@ -41,6 +41,7 @@ typedef struct mg_suspension_def {
 typedef struct mg_car_def {
   char name[MG_NAME_MAX];
   int line;               /* source line of the car's entry (for later diagnostics) */
+  char file[MG_PATH_MAX]; /* the file that line is in (a scene may inherit its cars) */
   int elastic;            /* 0 rigid, 1 elastic (37-node chain) */
   double length;          /* [m] */
   double mass;            /* rigid car mass [kg]; the elastic model's mass is used when
