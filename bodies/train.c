@@ -31,6 +31,7 @@ typedef struct yaw_damper {
 typedef struct roll_bar {
   dBodyID car, bogie;
   double k;       /* [N m/rad] */
+  double c;       /* roll damper [N m s/rad] */
 } roll_bar;
 
 struct mg_train {
@@ -262,7 +263,7 @@ mg_train *mg_train_create(dWorldID w, const mg_model *m, const mg_guideway *gw,
       add_spring(t, cb, pc, t->bogie[end->bogie], 0, end->kx, 0, 0, end->cx, 0, 0);
       if (c->suspension.yaw_damping > 0)
         t->damper[t->ndamper++] = (yaw_damper){cb, t->bogie[end->bogie], c->suspension.yaw_damping};
-      if (end->kroll > 0) t->bar[t->nbar++] = (roll_bar){cb, t->bogie[end->bogie], end->kroll};
+      if (end->kroll > 0 || end->croll > 0) t->bar[t->nbar++] = (roll_bar){cb, t->bogie[end->bogie], end->kroll, end->croll};
     }
   }
   return t;
@@ -313,8 +314,10 @@ void mg_train_apply_suspension(mg_train *t) {
     const double zy = Rb[1] * cz[0] + Rb[5] * cz[1] + Rb[9] * cz[2];
     const double zz = Rb[2] * cz[0] + Rb[6] * cz[1] + Rb[10] * cz[2];
     const double roll = atan2(-zy, zz); /* rotation of the car about the bogie's x axis */
-    const double tq = -r->k * roll;
     const double x[3] = {Rb[0], Rb[4], Rb[8]};
+    const dReal *wb = dBodyGetAngularVel(r->bogie), *wc = dBodyGetAngularVel(r->car);
+    const double rate = (wc[0] - wb[0]) * x[0] + (wc[1] - wb[1]) * x[1] + (wc[2] - wb[2]) * x[2];
+    const double tq = -r->k * roll - r->c * rate;
     dBodyAddTorque(r->car, tq * x[0], tq * x[1], tq * x[2]);
     dBodyAddTorque(r->bogie, -tq * x[0], -tq * x[1], -tq * x[2]);
   }

@@ -1,6 +1,7 @@
 /* Compiles a scene into a model: car masses and inertias, static loads, suspension stiffnesses. */
 #include "maglev/model.h"
 
+#include <lapacke.h> /* includes <complex.h>: its macro I is why no variable here is called I */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -8,10 +9,68 @@
 #include "maglev/beam.h"
 #include "maglev/train.h"
 
-static void box_inertia(double m, const double box[3], double I[3]) {
-  I[0] = m * (box[1] * box[1] + box[2] * box[2]) / 12.0;
-  I[1] = m * (box[0] * box[0] + box[2] * box[2]) / 12.0;
-  I[2] = m * (box[0] * box[0] + box[1] * box[1]) / 12.0;
+/* Damping ratio of the lower sway-roll mode of a car on its springs (bogies fixed): the complex
+ * eigenvalues of the 2-DOF (y, roll) model with lateral dampers cy at the spring height and roll
+ * damping croll plus the vertical dampers' cz b^2; -Re/|lambda| of the slowest oscillating pair
+ * (real eigenvalues are overdamped motions, not the mode); -1 when no pair oscillates. */
+static double lower_mode_zeta(double m, double Ix, double h, double b, double ky, double R, double cz,
+                              double cy, double croll) {
+  const double K[2][2] = {{ky, ky * h}, {ky * h, ky * h * h + R}};
+  const double C[2][2] = {{cy, cy * h}, {cy * h, cy * h * h + cz * b * b + croll}};
+  const double Mi[2] = {1.0 / m, 1.0 / Ix};
+  double A[16] = {0}; /* row-major 4x4: d/dt [y, th, yd, thd] */
+  A[0 * 4 + 2] = 1;
+  A[1 * 4 + 3] = 1;
+  for (int r = 0; r < 2; r++)
+    for (int c = 0; c < 2; c++) {
+      A[(2 + r) * 4 + c] = -Mi[r] * K[r][c];
+      A[(2 + r) * 4 + 2 + c] = -Mi[r] * C[r][c];
+    }
+  double wr[4], wi[4];
+  if (LAPACKE_dgeev(LAPACK_ROW_MAJOR, 'N', 'N', 4, A, 4, wr, wi, NULL, 1, NULL, 1) != 0) return NAN;
+  int lo = -1;
+  for (int k = 0; k < 4; k++)
+    if (wi[k] > 0 && (lo < 0 || hypot(wr[k], wi[k]) < hypot(wr[lo], wi[lo]))) lo = k;
+  return lo < 0 ? -1.0 : -wr[lo] / hypot(wr[lo], wi[lo]);
+}
+
+/* The roll damping that gives the lower sway-roll mode the damping ratio `zeta`; when no value
+ * reaches it (a stiff damper locks the roll), the one of the largest ratio, and *reached = 0. */
+static double roll_damping_for(double m, double Ix, double h, double b, double ky, double R, double cz,
+                               double cy, double zeta, int *reached) {
+  *reached = 1;
+  if (lower_mode_zeta(m, Ix, h, b, ky, R, cz, cy, 0.0) >= zeta) return 0.0;
+  /* The ratio rises with the damping, then falls (or the mode stops oscillating) once the damper
+   * starts to lock: find its maximum on a log scale (golden section), then bisect below it. */
+  double lo = log(1.0), hi = log(1e10);
+  const double gr = 0.5 * (sqrt(5.0) - 1.0);
+  for (int it = 0; it < 80; it++) {
+    const double a = hi - gr * (hi - lo), c = lo + gr * (hi - lo);
+    if (lower_mode_zeta(m, Ix, h, b, ky, R, cz, cy, exp(a)) > lower_mode_zeta(m, Ix, h, b, ky, R, cz, cy, exp(c)))
+      hi = c;
+    else
+      lo = a;
+  }
+  const double cmax = exp(0.5 * (lo + hi));
+  if (lower_mode_zeta(m, Ix, h, b, ky, R, cz, cy, cmax) < zeta) {
+    *reached = 0;
+    return cmax;
+  }
+  double a = 0.0, c = cmax;
+  for (int it = 0; it < 100; it++) {
+    const double mid = 0.5 * (a + c);
+    if (lower_mode_zeta(m, Ix, h, b, ky, R, cz, cy, mid) < zeta)
+      a = mid;
+    else
+      c = mid;
+  }
+  return 0.5 * (a + c);
+}
+
+static void box_inertia(double m, const double box[3], double inertia[3]) {
+  inertia[0] = m * (box[1] * box[1] + box[2] * box[2]) / 12.0;
+  inertia[1] = m * (box[0] * box[0] + box[2] * box[2]) / 12.0;
+  inertia[2] = m * (box[0] * box[0] + box[1] * box[1]) / 12.0;
 }
 
 mg_model *mg_model_create(const mg_scene *scene, mg_diag *diag) {
@@ -84,15 +143,31 @@ mg_model *mg_model_create(const mg_scene *scene, mg_diag *diag) {
       return NULL;
     }
     const double Ky = w2 * mc->mass * (Rr - w2 * Ix) / (Rr - Rmin);
+    /* Dampers: vertical c_z = 2 zeta m w_b (bounce is decoupled); lateral c_y = 2 zeta sqrt(k_y m);
+     * and roll dampers (between car end and bogie, like the anti-roll bars) chosen so that the
+     * lower sway-roll mode — mostly roll about a low centre, which lateral dampers at the spring
+     * height hardly reach — has the requested damping ratio. */
+    const double Cz = 2.0 * c->suspension.damping_ratio_vertical * mc->mass * wb;
+    const double Cy = 2.0 * c->suspension.damping_ratio_lateral * sqrt(Ky * mc->mass);
+    int reached;
+    const double Croll = roll_damping_for(mc->mass, Ix, h, b, Ky, Rr, Cz, Cy, c->suspension.damping_ratio_lateral,
+                                          &reached);
+    if (!reached)
+      mg_log(MG_LOG_WARN,
+             "train.cars.%s.suspension: damping_ratio_lateral %g is out of reach for the lower sway-roll mode; "
+             "using the largest, %.3f",
+             c->name, c->suspension.damping_ratio_lateral,
+             lower_mode_zeta(mc->mass, Ix, h, b, Ky, Rr, Cz, Cy, Croll));
     for (int e = 0; e < 2; e++) {
       mg_car_end *end = &mc->end[e];
       end->bogie = i + e;
       end->x = e == 0 ? xf : xr;
       end->kz = share[e] * mc->mass * wb * wb;
       end->ky = share[e] * Ky;
-      end->cz = share[e] * 2.0 * c->suspension.damping_ratio_vertical * mc->mass * wb;
-      end->cy = share[e] * 2.0 * c->suspension.damping_ratio_lateral * sqrt(Ky * mc->mass);
+      end->cz = share[e] * Cz;
+      end->cy = share[e] * Cy;
       end->kroll = share[e] * c->suspension.roll_stiffness;
+      end->croll = share[e] * Croll;
       end->kx = c->suspension.link_stiffness;
       end->cx = c->suspension.link_damping;
       end->load = share[e] * mc->mass * g;

@@ -47,7 +47,7 @@ static const mg_schema_row suspension_rows[] = {
     D(mg_suspension_def, "damping_ratio_vertical", damping_ratio_vertical, 0.15, 0, 2, 0, "",
       "damping ratio of the vertical dampers at bounce_hz"),
     D(mg_suspension_def, "damping_ratio_lateral", damping_ratio_lateral, 0.15, 0, 2, 0, "",
-      "lateral dampers: c = 2 zeta sqrt(k_y m) from the lateral stiffness k_y"),
+      "damping ratio of the lower sway-roll mode: lateral dampers 2 zeta sqrt(k_y m), plus roll dampers chosen so that the mode has it"),
     D(mg_suspension_def, "spring_y", spring_y, 1.1, 0, 5, MG_F_MIN_EXCL, "m",
       "lateral position of the two air springs at each car end (at +y and -y)"),
     D(mg_suspension_def, "link_stiffness", link_stiffness, 2.0e7, 0, INF, MG_F_MIN_EXCL, "N/m",

@@ -3,7 +3,7 @@ mg_test(test_guideway SOURCES test_guideway.c LIBS mg_electromag CASES straight_
 mg_test(test_scene SOURCES test_scene.c CASES valid_minimal unknown_key duplicate_key wrong_type
         out_of_range missing_required missing_extends yaml_syntax semantic em_and_guideway extends_merge
         resolved_roundtrip docs_in_step)
-mg_test(test_train SOURCES test_train.c CASES static_deflection bounce_frequency sway_frequency determinism
+mg_test(test_train SOURCES test_train.c CASES static_deflection bounce_frequency sway_frequency sway_damping determinism
         divergence_stops_cleanly)
 mg_test(test_curve SOURCES test_curve.c CASES balance_speed cant_deficiency panel_passing_peak)
 mg_test(test_paper SOURCES test_paper.c LABELS paper

@@ -179,6 +179,56 @@ static void sway_frequency(void) {
   mg_model_destroy(m);
 }
 
+/* The lower sway-roll mode's damping: free decay along its shape, with the reference dampers
+ * (chosen for 15 % on that mode), log decrement of the first two positive peaks of the CG's
+ * lateral motion vs suspension.damping_ratio_lateral, within 10 %. */
+static void sway_damping(void) {
+  static mg_scene s;
+  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n"
+            "train:\n  cars:\n    car1: {suspension: {yaw_damping: 0}}\n    car2: {suspension: {yaw_damping: 0}}\n"
+            "    car3: {suspension: {yaw_damping: 0}}\n",
+            &s);
+  mg_diag d = {0};
+  mg_model *m = mg_model_create(&s, &d);
+  mg_world_opts o = mg_world_opts_default();
+  o.hold_bogies = 1;
+  mg_world *w = mg_world_create(m, &o, &d);
+  CHECK(w != NULL, "%s", d.message);
+  if (!w) return;
+  const int c = 0;
+  const mg_model_car *mc = &m->car[c];
+  const double ky = mc->end[0].ky + mc->end[1].ky, kz = mc->end[0].kz + mc->end[1].kz;
+  const double h = s.car[c].suspension.height, b = s.car[c].suspension.spring_y, mm = mc->mass, Ix = mc->inertia[0];
+  const double R = kz * b * b + mc->end[0].kroll + mc->end[1].kroll - mm * s.gravity * h;
+  const double A = mm * Ix, B = -(ky * Ix + mm * (ky * h * h + R)), C = ky * R;
+  const double w2 = (-B - sqrt(B * B - 4 * A * C)) / (2 * A);
+  const double ratio = -(ky - w2 * mm) / (ky * h);
+  dBodyID body = mg_world_body(w, mg_world_find_body(w, "car1"));
+  const dReal *v = dBodyGetLinearVel(body);
+  dBodySetLinearVel(body, v[0], 0.02, v[2]);
+  dBodySetAngularVel(body, 0.02 * ratio, 0, 0);
+  double peaks[4];
+  int np = 0;
+  double y0 = 0, y1 = 0;
+  for (int i = 0; i < (int)(4.0 / s.dt) && np < 2; i++) {
+    CHECK(mg_world_step(w) == MG_OK, "step: %s", mg_world_error(w));
+    const double y = dBodyGetPosition(body)[1];
+    if (i > 1 && y1 > y0 && y1 >= y && y1 > 0) peaks[np++] = y1;
+    y0 = y1;
+    y1 = y;
+  }
+  CHECK(np == 2, "%d peaks", np);
+  if (np == 2) {
+    const double delta = log(peaks[0] / peaks[1]);
+    const double zeta = delta / sqrt(4 * M_PI * M_PI + delta * delta);
+    printf("  car1 lower sway-roll mode: damping ratio %.4f from the decay (asked %.2f)\n", zeta,
+           s.car[c].suspension.damping_ratio_lateral);
+    CHECK_REL(zeta, s.car[c].suspension.damping_ratio_lateral, 0.10, "sway-roll damping ratio");
+  }
+  mg_world_destroy(w);
+  mg_model_destroy(m);
+}
+
 /* Golden determinism: the state hash after 2000 steps is the same in two worlds of one process
  * and equals the value stored in tests/golden/determinism.txt (regenerate: see that file). */
 static void determinism(void) {
@@ -254,5 +304,5 @@ static void divergence_stops_cleanly(void) {
   CHECK_STR_CONTAINS(d.message, "it touches the wall");
 }
 
-MGT_MAIN(MGT_CASE(static_deflection), MGT_CASE(bounce_frequency), MGT_CASE(sway_frequency), MGT_CASE(determinism),
+MGT_MAIN(MGT_CASE(static_deflection), MGT_CASE(bounce_frequency), MGT_CASE(sway_frequency), MGT_CASE(sway_damping), MGT_CASE(determinism),
          MGT_CASE(divergence_stops_cleanly))

@@ -21,6 +21,7 @@ typedef struct mg_car_end {
   double cz, cy;        /* total vertical / lateral damping of the end [N s/m] */
   double kx, cx;        /* longitudinal link [N/m], [N s/m] */
   double kroll;         /* anti-roll bar between the car end and the bogie [N m/rad] */
+  double croll;         /* roll damper between the car end and the bogie [N m s/rad] */
   double load;          /* static vertical load on the end [N] */
 } mg_car_end;
 
