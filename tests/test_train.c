@@ -60,55 +60,90 @@ static void static_deflection(void) {
   mg_model_destroy(m);
 }
 
-/* Free bounce vibration with the bogies held and the dampers off: the period, from the zero
- * crossings of the CG's vertical motion, matches sqrt(K/m)/2pi. */
-static void bounce_frequency(void) {
-  static mg_scene s;
-  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n"
-            "train:\n  cars:\n"
-            "    car1: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0}}\n"
-            "    car2: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0}}\n"
-            "    car3: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0}}\n",
-            &s);
+/* A world of the reference train with the bogies held on the null line and `susp` (a flow
+ * mapping of suspension keys, e.g. "damping_ratio_vertical: 0") applied to every car. */
+static mg_world *held_world(const char *susp, mg_scene *s, mg_model **m) {
+  char text[1024];
+  snprintf(text, sizeof text,
+           "extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\ntrain:\n  cars:\n"
+           "    car1: {suspension: {%s}}\n    car2: {suspension: {%s}}\n    car3: {suspension: {%s}}\n",
+           susp, susp, susp);
+  load_text(text, s);
   mg_diag d = {0};
-  mg_model *m = mg_model_create(&s, &d);
+  *m = mg_model_create(s, &d);
+  CHECK(*m != NULL, "model: %s", d.message);
+  if (!*m) return NULL;
   mg_world_opts o = mg_world_opts_default();
   o.hold_bogies = 1;
-  mg_world *w = mg_world_create(m, &o, &d);
+  mg_world *w = mg_world_create(*m, &o, &d);
   CHECK(w != NULL, "world: %s", d.message);
-  if (!w) return;
+  return w;
+}
+
+/* The undamped 2-DOF sway-roll model of car c (roll stiffness of the vertical springs, the
+ * anti-roll bars and the gravity term -m g h): the lower eigenvalue w^2 [1/s^2]; *ratio gets the
+ * roll / sway amplitude ratio of that mode [rad/m]. */
+static double sway_mode(const mg_model *m, const mg_scene *s, int c, double *ratio) {
+  const mg_model_car *mc = &m->car[c];
+  const double ky = mc->end[0].ky + mc->end[1].ky, kz = mc->end[0].kz + mc->end[1].kz;
+  const double h = s->car[c].suspension.height, b = s->car[c].suspension.spring_y;
+  const double mm = mc->mass, Ix = mc->inertia[0];
+  const double R = kz * b * b + mc->end[0].kroll + mc->end[1].kroll - mm * s->gravity * h;
+  /* (ky - w2 m)(ky h^2 + R - w2 Ix) - ky^2 h^2 = 0 */
+  const double A = mm * Ix, B = -(ky * Ix + mm * (ky * h * h + R)), C = ky * R;
+  const double w2 = (-B - sqrt(B * B - 4 * A * C)) / (2 * A);
+  *ratio = -(ky - w2 * mm) / (ky * h);
+  return w2;
+}
+
+/* Steps w for T seconds and returns in f[3] the frequency of each car's free vibration along
+ * world axis `axis` (1 lateral, 2 vertical), from its upward crossings of its starting position
+ * (linear interpolation between steps). */
+static void crossing_freqs(mg_world *w, double dt, int axis, double T, double f[3]) {
   const char *names[3] = {"car1", "car2", "car3"};
-  double z0[3];
-  for (int c = 0; c < 3; c++) {
-    dBodyID b = mg_world_body(w, mg_world_find_body(w, names[c]));
-    z0[c] = dBodyGetPosition(b)[2];  /* created at the static deflection */
-    const dReal *v = dBodyGetLinearVel(b);
-    dBodySetLinearVel(b, v[0], v[1], 0.02);
-  }
-  double prev[3] = {0, 0, 0}, first[3] = {-1, -1, -1}, last[3] = {0, 0, 0};
+  double x0[3], prev[3] = {0, 0, 0}, first[3] = {-1, -1, -1}, last[3] = {0, 0, 0};
   int crossings[3] = {0, 0, 0};
-  const int nsteps = (int)(6.0 / s.dt);
-  for (int i = 0; i < nsteps; i++) {
+  for (int c = 0; c < 3; c++) x0[c] = dBodyGetPosition(mg_world_body(w, mg_world_find_body(w, names[c])))[axis];
+  for (int i = 0; i < (int)(T / dt); i++) {
     CHECK(mg_world_step(w) == MG_OK, "step: %s", mg_world_error(w));
     const double t = mg_world_time(w);
     for (int c = 0; c < 3; c++) {
-      const double z = body_z(w, names[c]) - z0[c];
-      if (i > 0 && prev[c] < 0 && z >= 0) { /* upward zero crossing, linear interpolation */
-        const double tc = t - s.dt * z / (z - prev[c]);
+      const double x = dBodyGetPosition(mg_world_body(w, mg_world_find_body(w, names[c])))[axis] - x0[c];
+      if (i > 0 && prev[c] < 0 && x >= 0) {
+        const double tc = t - dt * x / (x - prev[c]);
         if (first[c] < 0) first[c] = tc;
         last[c] = tc;
         crossings[c]++;
       }
-      prev[c] = z;
+      prev[c] = x;
     }
   }
   for (int c = 0; c < 3; c++) {
+    CHECK(crossings[c] >= 5, "%s: only %d crossings", names[c], crossings[c]);
+    f[c] = crossings[c] > 1 ? (crossings[c] - 1) / (last[c] - first[c]) : 0;
+  }
+}
+
+/* Free bounce vibration with the bogies held and the dampers off: the period, from the zero
+ * crossings of the CG's vertical motion, matches sqrt(K/m)/2pi. */
+static void bounce_frequency(void) {
+  static mg_scene s;
+  mg_model *m;
+  mg_world *w = held_world("damping_ratio_vertical: 0, damping_ratio_lateral: 0", &s, &m);
+  if (!w) return;
+  const char *names[3] = {"car1", "car2", "car3"};
+  for (int c = 0; c < 3; c++) { /* created at the static deflection: kick upwards */
+    dBodyID b = mg_world_body(w, mg_world_find_body(w, names[c]));
+    const dReal *v = dBodyGetLinearVel(b);
+    dBodySetLinearVel(b, v[0], v[1], 0.02);
+  }
+  double got[3];
+  crossing_freqs(w, s.dt, 2, 6.0, got);
+  for (int c = 0; c < 3; c++) {
     const double K = m->car[c].end[0].kz + m->car[c].end[1].kz;
     const double want = sqrt(K / m->car[c].mass) / (2 * M_PI);
-    CHECK(crossings[c] >= 5, "%s: only %d crossings", names[c], crossings[c]);
-    const double got = (crossings[c] - 1) / (last[c] - first[c]);
-    CHECK_REL(got, want, 0.01, names[c]);
-    printf("  %s bounce %.4f Hz (analytic %.4f Hz)\n", names[c], got, want);
+    CHECK_REL(got[c], want, 0.01, names[c]);
+    printf("  %s bounce %.4f Hz (analytic %.4f Hz)\n", names[c], got[c], want);
   }
   mg_world_destroy(w);
   mg_model_destroy(m);
@@ -119,60 +154,25 @@ static void bounce_frequency(void) {
  * matches suspension.sway_hz, and the analytic lower eigenvalue of that 2-DOF model. */
 static void sway_frequency(void) {
   static mg_scene s;
-  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n"
-            "train:\n  cars:\n"
-            "    car1: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0, yaw_damping: 0}}\n"
-            "    car2: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0, yaw_damping: 0}}\n"
-            "    car3: {suspension: {damping_ratio_vertical: 0, damping_ratio_lateral: 0, yaw_damping: 0}}\n",
-            &s);
-  mg_diag d = {0};
-  mg_model *m = mg_model_create(&s, &d);
-  CHECK(m != NULL, "model: %s", d.message);
-  if (!m) return;
-  mg_world_opts o = mg_world_opts_default();
-  o.hold_bogies = 1;
-  mg_world *w = mg_world_create(m, &o, &d);
+  mg_model *m;
+  mg_world *w = held_world("damping_ratio_vertical: 0, damping_ratio_lateral: 0, yaw_damping: 0", &s, &m);
+  if (!w) return;
   const char *names[3] = {"car1", "car2", "car3"};
   double want[3];
   for (int c = 0; c < 3; c++) {
-    const mg_model_car *mc = &m->car[c];
-    const double ky = mc->end[0].ky + mc->end[1].ky, kz = mc->end[0].kz + mc->end[1].kz;
-    const double h = s.car[c].suspension.height, b = s.car[c].suspension.spring_y;
-    const double mm = mc->mass, Ix = mc->inertia[0];
-    /* 2-DOF sway-roll model: roll stiffness R of the vertical springs, the anti-roll bars and the
-     * gravity term -m g h; eigenvalues of (ky - w2 m)(ky h^2 + R - w2 Ix) - ky^2 h^2 = 0. */
-    const double R = kz * b * b + mc->end[0].kroll + mc->end[1].kroll - mm * s.gravity * h;
-    const double A = mm * Ix, B = -(ky * Ix + mm * (ky * h * h + R)), C = ky * R;
-    const double w2 = (-B - sqrt(B * B - 4 * A * C)) / (2 * A);
-    want[c] = sqrt(w2) / (2 * M_PI);
-    const double ratio = -(ky - w2 * mm) / (ky * h); /* roll / sway of the mode */
+    double ratio;
+    want[c] = sqrt(sway_mode(m, &s, c, &ratio)) / (2 * M_PI);
     dBodyID body = mg_world_body(w, mg_world_find_body(w, names[c]));
     const dReal *v = dBodyGetLinearVel(body);
     dBodySetLinearVel(body, v[0], 0.02, v[2]);
     dBodySetAngularVel(body, 0.02 * ratio, 0, 0);
   }
-  double prev[3] = {0, 0, 0}, first[3] = {-1, -1, -1}, last[3] = {0, 0, 0};
-  int crossings[3] = {0, 0, 0};
-  for (int i = 0; i < (int)(8.0 / s.dt); i++) {
-    CHECK(mg_world_step(w) == MG_OK, "step: %s", mg_world_error(w));
-    const double t = mg_world_time(w);
-    for (int c = 0; c < 3; c++) {
-      const double y = dBodyGetPosition(mg_world_body(w, mg_world_find_body(w, names[c])))[1];
-      if (i > 0 && prev[c] < 0 && y >= 0) {
-        const double tc = t - s.dt * y / (y - prev[c]);
-        if (first[c] < 0) first[c] = tc;
-        last[c] = tc;
-        crossings[c]++;
-      }
-      prev[c] = y;
-    }
-  }
+  double got[3];
+  crossing_freqs(w, s.dt, 1, 8.0, got);
   for (int c = 0; c < 3; c++) {
-    CHECK(crossings[c] >= 5, "%s: %d crossings", names[c], crossings[c]);
-    const double got = (crossings[c] - 1) / (last[c] - first[c]);
-    printf("  %s lower sway-roll mode %.4f Hz (2-DOF analytic %.4f Hz, sway_hz %.2f)\n", names[c], got, want[c],
+    printf("  %s lower sway-roll mode %.4f Hz (2-DOF analytic %.4f Hz, sway_hz %.2f)\n", names[c], got[c], want[c],
            s.car[c].suspension.sway_hz);
-    CHECK_REL(got, want[c], 0.01, names[c]);
+    CHECK_REL(got[c], want[c], 0.01, names[c]);
     CHECK_REL(want[c], s.car[c].suspension.sway_hz, 1e-9, "model tuning");
   }
   mg_world_destroy(w);
@@ -184,25 +184,12 @@ static void sway_frequency(void) {
  * lateral motion vs suspension.damping_ratio_lateral, within 10 %. */
 static void sway_damping(void) {
   static mg_scene s;
-  load_text("extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\n"
-            "train:\n  cars:\n    car1: {suspension: {yaw_damping: 0}}\n    car2: {suspension: {yaw_damping: 0}}\n"
-            "    car3: {suspension: {yaw_damping: 0}}\n",
-            &s);
-  mg_diag d = {0};
-  mg_model *m = mg_model_create(&s, &d);
-  mg_world_opts o = mg_world_opts_default();
-  o.hold_bogies = 1;
-  mg_world *w = mg_world_create(m, &o, &d);
-  CHECK(w != NULL, "%s", d.message);
+  mg_model *m;
+  mg_world *w = held_world("yaw_damping: 0", &s, &m);
   if (!w) return;
   const int c = 0;
-  const mg_model_car *mc = &m->car[c];
-  const double ky = mc->end[0].ky + mc->end[1].ky, kz = mc->end[0].kz + mc->end[1].kz;
-  const double h = s.car[c].suspension.height, b = s.car[c].suspension.spring_y, mm = mc->mass, Ix = mc->inertia[0];
-  const double R = kz * b * b + mc->end[0].kroll + mc->end[1].kroll - mm * s.gravity * h;
-  const double A = mm * Ix, B = -(ky * Ix + mm * (ky * h * h + R)), C = ky * R;
-  const double w2 = (-B - sqrt(B * B - 4 * A * C)) / (2 * A);
-  const double ratio = -(ky - w2 * mm) / (ky * h);
+  double ratio;
+  sway_mode(m, &s, c, &ratio);
   dBodyID body = mg_world_body(w, mg_world_find_body(w, "car1"));
   const dReal *v = dBodyGetLinearVel(body);
   dBodySetLinearVel(body, v[0], 0.02, v[2]);
