@@ -28,7 +28,7 @@ test: build
 sanitize: setup
 	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DMG_SANITIZE=ON -DMG_WERROR=ON
 	cmake --build build-asan -j $(JOBS)
-	cd build-asan && ctest --output-on-failure -j $(JOBS) -L quick
+	cd build-asan && ctest --output-on-failure -j $(JOBS)
 
 paper: build
 	sh tools/make-paper.sh $(BUILD)
