@@ -335,5 +335,17 @@ double mg_beam_node_mass(const mg_beam *b, int i) {
 }
 double mg_beam_total_mass(const mg_beam *b) { return b->props.total_mass; }
 int mg_beam_cg_node(const mg_beam *b) { return (b->n - 1) / 2; }
+
+void mg_beam_pin_ends(mg_beam *b, dWorldID w, dJointID joints[2]) {
+  for (int e = 0; e < 2; e++) {
+    const int i = e ? b->n - 1 : 0;
+    double p[3];
+    mg_beam_node_rest(b, i, p);
+    dJointID j = dJointCreateBall(w, 0);
+    dJointAttach(j, mg_beam_node_body(b, i), 0);
+    dJointSetBallAnchor(j, p[0], p[1], p[2]);
+    if (joints) joints[e] = j;
+  }
+}
 const mg_beam_def *mg_beam_get_def(const mg_beam *b) { return &b->def; }
 double mg_beam_beta(const mg_beam *b) { return b->beta; }

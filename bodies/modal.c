@@ -477,14 +477,7 @@ mg_status mg_beam_ringdown(const mg_beam_def *def, mg_beam_support support,
   }
   if (support == MG_SUPPORT_ENDS) {
     /* Ball joints to the world (also hold the end nodes axially; bending is unaffected). */
-    for (int e = 0; e < 2; e++) {
-      int i = e ? n - 1 : 0;
-      double p[3];
-      mg_beam_node_rest(b, i, p);
-      dJointID j = dJointCreateBall(w, 0);
-      dJointAttach(j, mg_beam_node_body(b, i), 0);
-      dJointSetBallAnchor(j, p[0], p[1], p[2]);
-    }
+    mg_beam_pin_ends(b, w, NULL);
   }
   /* Initial velocity: an irregular pattern along the beam excites every mode; the rigid modes'
    * share (M-orthogonal projection on the modes classified rigid) is removed so that drift and

@@ -30,15 +30,7 @@ static double run(const mg_beam_def *d, double dt, double T, int quick, double *
     exit(2);
   }
   /* Pin the end nodes to the world with ball joints. */
-  const int n = mg_beam_node_count(b);
-  for (int e = 0; e < 2; e++) {
-    int i = e ? n - 1 : 0;
-    double p[3];
-    mg_beam_node_rest(b, i, p);
-    dJointID j = dJointCreateBall(w, 0);
-    dJointAttach(j, mg_beam_node_body(b, i), 0);
-    dJointSetBallAnchor(j, p[0], p[1], p[2]);
-  }
+  mg_beam_pin_ends(b, w, NULL);
   const int cg = mg_beam_cg_node(b);
   double z0[3];
   mg_beam_node_rest(b, cg, z0);

@@ -205,14 +205,7 @@ static double ode_sag(const mg_beam_def *d, int quick, double T, const double *s
     dRFromAxisAndAngle(R, 0, 1, 0, start_ry[i]);
     dBodySetRotation(mg_beam_node_body(b, i), R);
   }
-  for (int e = 0; e < 2; e++) {
-    int i = e ? n - 1 : 0;
-    double p[3];
-    mg_beam_node_rest(b, i, p);
-    dJointID j = dJointCreateBall(w, 0);
-    dJointAttach(j, mg_beam_node_body(b, i), 0);
-    dJointSetBallAnchor(j, p[0], p[1], p[2]);
-  }
+  mg_beam_pin_ends(b, w, NULL);
   long ns = (long)(T / DT);
   double acc = 0;
   long na = 0;
@@ -289,14 +282,7 @@ static void damping_ratio(void) {
   dRandSetSeed(1);
   mg_beam *b = mg_beam_create(w, &d, NULL, NULL, DT, &dg);
   const int n = d.nodes;
-  for (int e = 0; e < 2; e++) {
-    int i = e ? n - 1 : 0;
-    double p[3];
-    mg_beam_node_rest(b, i, p);
-    dJointID j = dJointCreateBall(w, 0);
-    dJointAttach(j, mg_beam_node_body(b, i), 0);
-    dJointSetBallAnchor(j, p[0], p[1], p[2]);
-  }
+  mg_beam_pin_ends(b, w, NULL);
   const double *phi = m.shape + (size_t)k1 * n * 6;
   for (int i = 0; i < n; i++) {
     dBodySetLinearVel(mg_beam_node_body(b, i), 0, 0, 1e-2 * phi[6 * i + 2]);

@@ -84,6 +84,10 @@ void mg_beam_node_rest(const mg_beam *b, int i, double pos[3]);
 /* Mass of node i [kg]. */
 double mg_beam_node_mass(const mg_beam *b, int i);
 double mg_beam_total_mass(const mg_beam *b);
+/* Pins the two end nodes to the static environment with ball joints at their rest positions
+ * (their translations held, rotations free: the "ends" support of the modal analysis). The
+ * joints belong to world w (the beam's world); they are written to joints[2] if not NULL. */
+void mg_beam_pin_ends(mg_beam *b, dWorldID w, dJointID joints[2]);
 /* Index of the node nearest the centre of gravity ((N-1)/2; 18 for 37 nodes). */
 int mg_beam_cg_node(const mg_beam *b);
 const mg_beam_def *mg_beam_get_def(const mg_beam *b);
