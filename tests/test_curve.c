@@ -7,6 +7,7 @@
 
 #include "maglev/maglev.h"
 #include "mgtest.h"
+#include "mgtest_world.h"
 
 static const char *src_dir(void) {
   const char *d = getenv("MG_SOURCE_DIR");
@@ -23,13 +24,9 @@ static void run_means(const char *extra, double speed_kmh, double duration, doub
            "train: {speed_kmh: %.10g}\nguideway: {radius: %g, cant: %g}\n%s",
            duration, speed_kmh, R, PHI, extra);
   static mg_scene s;
-  mg_diag d = {0};
-  CHECK(mg_scene_load_string(text, "curve.yaml", src_dir(), &s, &d) == MG_OK, "scene: %s", d.message);
-  mg_model *m = mg_model_create(&s, &d);
-  mg_world *w = mg_world_create(m, NULL, &d);
-  CHECK(w != NULL, "world: %s", d.message);
+  mg_model *m;
+  mg_world *w = mgt_world(text, NULL, 1, &s, &m);
   if (!w) return;
-  CHECK(mg_world_settle(w) == MG_OK, "settle: %s", mg_world_error(w));
   const long n = (long)(duration / s.dt);
   double sv = 0, sl = 0;
   for (long i = 0; i < n; i++) {

@@ -7,6 +7,7 @@
 
 #include "maglev/maglev.h"
 #include "mgtest.h"
+#include "mgtest_world.h"
 
 /* r.m.s. of the middle car's vertical and lateral acceleration over 1 s with coil errors. */
 static void rms_with(const char *stepper, int iterations, double *rv, double *rl) {
@@ -15,15 +16,10 @@ static void rms_with(const char *stepper, int iterations, double *rv, double *rl
            "extends: scenes/paper/model2-calibrated.yaml\nsimulation: {settle: 0.5, stepper: %s, iterations: %d}\n"
            "em: {coil_error: 0.005}\n",
            stepper, iterations);
-  const char *src = getenv("MG_SOURCE_DIR");
   static mg_scene s;
-  mg_diag d = {0};
-  CHECK(mg_scene_load_string(text, "elastic.yaml", src ? src : ".", &s, &d) == MG_OK, "%s", d.message);
-  mg_model *m = mg_model_create(&s, &d);
-  mg_world *w = mg_world_create(m, NULL, &d);
-  CHECK(w != NULL, "%s", d.message);
+  mg_model *m;
+  mg_world *w = mgt_world(text, NULL, 1, &s, &m);
   if (!w) return;
-  CHECK(mg_world_settle(w) == MG_OK, "settle: %s", mg_world_error(w));
   double sv = 0, sl = 0, sv2 = 0, sl2 = 0;
   const long n = (long)(1.0 / s.dt);
   for (long i = 0; i < n; i++) {

@@ -11,6 +11,7 @@
 
 #include "maglev/maglev.h"
 #include "mgtest.h"
+#include "mgtest_world.h"
 
 /* Largest |sway| of any bogie in [0, 0.5 s) and in the last 0.5 s of T seconds after the kick. */
 static void kick(double yaw_damping, double lateral_ratio, double T, double *early, double *late) {
@@ -21,15 +22,10 @@ static void kick(double yaw_damping, double lateral_ratio, double T, double *ear
            "    car2: {suspension: {yaw_damping: %g, damping_ratio_lateral: %g}}\n"
            "    car3: {suspension: {yaw_damping: %g, damping_ratio_lateral: %g}}\n",
            yaw_damping, lateral_ratio, yaw_damping, lateral_ratio, yaw_damping, lateral_ratio);
-  const char *src = getenv("MG_SOURCE_DIR");
   static mg_scene s;
-  mg_diag d = {0};
-  CHECK(mg_scene_load_string(text, "kick.yaml", src ? src : ".", &s, &d) == MG_OK, "%s", d.message);
-  mg_model *m = mg_model_create(&s, &d);
-  mg_world *w = mg_world_create(m, NULL, &d);
-  CHECK(w != NULL, "%s", d.message);
+  mg_model *m;
+  mg_world *w = mgt_world(text, NULL, 1, &s, &m);
   if (!w) return;
-  CHECK(mg_world_settle(w) == MG_OK, "settle: %s", mg_world_error(w));
   for (int b = 0; b < m->nbogie; b++) {
     dBodyID body = mg_world_bogie(w, b);
     const dReal *v = dBodyGetLinearVel(body);

@@ -8,6 +8,7 @@
 
 #include "maglev/maglev.h"
 #include "mgtest.h"
+#include "mgtest_world.h"
 
 static const char *src_dir(void) {
   const char *d = getenv("MG_SOURCE_DIR");
@@ -68,16 +69,9 @@ static mg_world *held_world(const char *susp, mg_scene *s, mg_model **m) {
            "extends: scenes/train/reference.yaml\nsimulation:\n  settle: 0\ntrain:\n  cars:\n"
            "    car1: {suspension: {%s}}\n    car2: {suspension: {%s}}\n    car3: {suspension: {%s}}\n",
            susp, susp, susp);
-  load_text(text, s);
-  mg_diag d = {0};
-  *m = mg_model_create(s, &d);
-  CHECK(*m != NULL, "model: %s", d.message);
-  if (!*m) return NULL;
   mg_world_opts o = mg_world_opts_default();
   o.hold_bogies = 1;
-  mg_world *w = mg_world_create(*m, &o, &d);
-  CHECK(w != NULL, "world: %s", d.message);
-  return w;
+  return mgt_world(text, &o, 0, s, m);
 }
 
 /* The undamped 2-DOF sway-roll model of car c (roll stiffness of the vertical springs, the
