@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "maglev/base.h"
 
+#include <errno.h>
 #include <ode/ode.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -72,6 +73,13 @@ void mg_assert_fail(const char *expr, const char *file, int line, const char *ms
 }
 
 const char *mg_version(void) { return MG_VERSION; }
+
+mg_status mg_file_check(const char *path, const char *mode, const char *what, mg_diag *diag) {
+  FILE *f = fopen(path, mode);
+  if (!f) return mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot %s: %s", what, strerror(errno));
+  fclose(f);
+  return MG_OK;
+}
 
 double mg_clock(void) {
   struct timespec ts;

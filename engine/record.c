@@ -248,12 +248,7 @@ static mg_status rec_fail(mg_recorder *r, mg_diag *diag, const char *what) {
 mg_recorder *mg_recorder_create(const char *path, const mg_record_layout *L, int flush_every,
                                 mg_diag *diag) {
   /* Check that the path is writable first: gives the system's reason (HDF5's is vaguer). */
-  FILE *probe = fopen(path, "wb");
-  if (!probe) {
-    mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot create the recording: %s", strerror(errno));
-    return NULL;
-  }
-  fclose(probe);
+  if (mg_file_check(path, "wb", "create the recording", diag) != MG_OK) return NULL;
   mg_recorder *r = calloc(1, sizeof *r);
   if (!r) {
     mg_diag_set(diag, MG_ERR_NOMEM, path, 0, 0, "out of memory");
@@ -607,12 +602,7 @@ static mg_recording *open_fail(mg_recording *rec, quiet q, mg_diag *diag, const 
 }
 
 mg_recording *mg_recording_open(const char *path, mg_diag *diag) {
-  FILE *probe = fopen(path, "rb");
-  if (!probe) {
-    mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot open the recording: %s", strerror(errno));
-    return NULL;
-  }
-  fclose(probe);
+  if (mg_file_check(path, "rb", "open the recording", diag) != MG_OK) return NULL;
   mg_recording *rec = calloc(1, sizeof *rec);
   if (!rec) {
     mg_diag_set(diag, MG_ERR_NOMEM, path, 0, 0, "out of memory");

@@ -97,12 +97,7 @@ mg_video *mg_video_open(const char *path, int w, int h, double fps, mg_diag *dia
     return NULL;
   }
   /* Fail early and clearly on an unwritable path rather than through ffmpeg's log. */
-  FILE *probe = fopen(path, "wb");
-  if (!probe) {
-    mg_diag_set(diag, MG_ERR_IO, path, 0, 0, "cannot create video file: %s", strerror(errno));
-    return NULL;
-  }
-  fclose(probe);
+  if (mg_file_check(path, "wb", "create video file", diag) != MG_OK) return NULL;
 
   mg_video *v = calloc(1, sizeof *v);
   if (!v) {

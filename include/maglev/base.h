@@ -49,6 +49,11 @@ void mg_assert_fail(const char *expr, const char *file, int line, const char *ms
 #define MG_ASSERT(cond, msg) \
   ((cond) ? (void)0 : mg_assert_fail(#cond, __FILE__, __LINE__, (msg)))
 
+/* Opens `path` with fopen mode `mode` ("rb": readable, "wb": creatable — truncates!) and closes
+ * it again, so a caller can report the system's reason before a library gives a vaguer one.
+ * Returns MG_OK, or MG_ERR_IO with "cannot WHAT: <reason>" in diag (file = path). */
+mg_status mg_file_check(const char *path, const char *mode, const char *what, mg_diag *diag);
+
 /* A monotonic wall clock [s] for timing and progress reports (never used in the physics). */
 double mg_clock(void);
 
